@@ -1,0 +1,192 @@
+//! Throughput benchmarks (`crumple bench`): node-steps per second of the
+//! full time step (integration, forces, contact-list maintenance) for
+//! square Seung sheets, with bonded forces alone and with node-sphere
+//! contacts in a crumpled state (Φ ≈ 0.3), on several thread counts.
+//!
+//! The crumpled states are made by the engine itself (a fast compression
+//! in a shrinking sphere) and cached under `target/bench-cache/`, so the
+//! first call is slower than later ones.
+
+use crate::config::Config;
+use crate::setup;
+use crate::sim::Simulation;
+use glam::DVec3;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BenchRow {
+    pub nodes: usize,
+    pub case: String,
+    pub threads: usize,
+    pub steps_per_repeat: u64,
+    pub median_node_steps_per_s: f64,
+    pub min_node_steps_per_s: f64,
+    pub max_node_steps_per_s: f64,
+    pub ns_per_node_step: f64,
+    pub bytes_per_node: f64,
+    pub contacts_per_node: f64,
+}
+
+/// A square sheet config of about `nodes` nodes, h = a.
+pub fn square_config(nodes: usize, contacts: bool, shrink: Option<f64>, stop_phi: Option<f64>) -> Config {
+    let across = ((nodes as f64) * 3f64.sqrt() / 2.0).sqrt().round().max(3.0) as u64;
+    let h = 1e-4;
+    let side = h * (across - 1) as f64;
+    let conf = match shrink {
+        Some(v) => format!(
+            "kind = \"sphere\"\nshrink_speed = {v:e}\n{}",
+            stop_phi.map(|p| format!("stop_volume_fraction = {p}\n")).unwrap_or_default()
+        ),
+        None => "kind = \"none\"\n".into(),
+    };
+    let text = format!(
+        "[material]\nyoungs_modulus = 1e9\nthickness = {h:e}\ndensity = 1000.0\n\
+         [sheet]\nshape = \"square\"\nside = {side:e}\nnodes_across = {across}\nperturbation = 1e-6\n\
+         [contacts]\nkind = \"{}\"\n[confinement]\n{conf}\n[integrator]\ndamping = 2e5\n[output]\nsnapshots = false\n[run]\nmax_steps = 100000000\n",
+        if contacts { "spheres" } else { "none" }
+    );
+    Config::from_toml(&text).expect("bench config")
+}
+
+fn cache_path(nodes: usize) -> PathBuf {
+    PathBuf::from("target/bench-cache").join(format!("crumpled_{nodes}_v1.bin"))
+}
+
+/// Positions of a sheet crumpled to Φ ≈ 0.3, from the cache or made now.
+fn crumpled_positions(nodes: usize, quiet: bool) -> Vec<DVec3> {
+    let path = cache_path(nodes);
+    if let Ok(bytes) = std::fs::read(&path) {
+        let v: Vec<f64> = bytes.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+        let pos: Vec<DVec3> = v.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect();
+        let n = square_config(nodes, true, None, None).derive().map(|d| d.nodes).unwrap_or(0);
+        if pos.len() == n {
+            return pos;
+        }
+    }
+    // Shrink at 90% of the largest allowed speed.
+    let probe = square_config(nodes, true, Some(1.0), Some(0.3)).derive().expect("bench config");
+    let speed = 0.9 * crate::config::MAX_SHRINK_PER_STEP * 1e-4 / probe.time_step;
+    let cfg = square_config(nodes, true, Some(speed), Some(0.3));
+    let d = cfg.derive().expect("bench config");
+    if !quiet {
+        eprintln!("bench: crumpling a {}-node sheet to Φ = 0.3 ({} steps, cached for next time)", d.nodes, d.steps);
+    }
+    let mut sim = setup::build(&cfg, &d);
+    let r_stop = d.final_radius;
+    while sim.confinement_obs().map(|o| o.radius).unwrap_or(0.0) > r_stop {
+        if let Err(e) = sim.step() {
+            panic!("bench preparation blew up: {e}");
+        }
+    }
+    let bytes: Vec<u8> = sim.x.iter().flat_map(|p| p.to_array()).flat_map(|x| x.to_le_bytes()).collect();
+    let _ = std::fs::create_dir_all(path.parent().unwrap());
+    let _ = std::fs::write(&path, bytes);
+    sim.x
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+}
+
+fn time_case(sim: &mut Simulation, threads: usize, repeats: usize) -> (u64, Vec<f64>) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
+    pool.install(|| {
+        let n = sim.nodes() as f64;
+        // About 0.5 s per repeat at 2·10⁷ node-steps/s.
+        let steps = ((1e7 / n) as u64).clamp(10, 20_000);
+        for _ in 0..steps.min(50) {
+            sim.step().expect("bench step");
+        }
+        let rates = (0..repeats)
+            .map(|_| {
+                let t = Instant::now();
+                for _ in 0..steps {
+                    sim.step().expect("bench step");
+                }
+                steps as f64 * n / t.elapsed().as_secs_f64()
+            })
+            .collect();
+        (steps, rates)
+    })
+}
+
+pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize) -> Vec<BenchRow> {
+    let mut rows = Vec::new();
+    for &nodes in sizes {
+        for case in ["bonded", "contacts"] {
+            let contacts = case == "contacts";
+            let cfg = square_config(nodes, contacts, contacts.then_some(0.0), None);
+            // A shell that does not move keeps the crumpled state confined.
+            let cfg = if contacts {
+                let mut c = cfg;
+                c.confinement.shrink_speed = Some(1e-30);
+                c.run.max_steps = Some(u64::MAX / 4);
+                c
+            } else {
+                cfg
+            };
+            let d = cfg.derive().expect("bench config");
+            let x_start = if contacts { Some(crumpled_positions(nodes, false)) } else { None };
+            for &t in threads {
+                let mut sim = setup::build(&cfg, &d);
+                if let Some(x) = &x_start {
+                    sim.x.clone_from(x);
+                    if let Some(c) = sim.confinement.as_mut() {
+                        // Shell just around the crumpled sheet.
+                        let center = x.iter().copied().sum::<DVec3>() / x.len() as f64;
+                        let r = x.iter().map(|p| (*p - center).length()).fold(0.0, f64::max);
+                        c.reset_sphere(center, r);
+                    }
+                    sim.compute_forces();
+                }
+                let (steps, mut rates) = time_case(&mut sim, t, repeats);
+                let med = median(&mut rates);
+                let cs = sim.contact_stats();
+                rows.push(BenchRow {
+                    nodes: sim.nodes(),
+                    case: case.into(),
+                    threads: t,
+                    steps_per_repeat: steps,
+                    median_node_steps_per_s: med,
+                    min_node_steps_per_s: rates[0],
+                    max_node_steps_per_s: *rates.last().unwrap(),
+                    ns_per_node_step: 1e9 / med,
+                    bytes_per_node: sim.memory_bytes() as f64 / sim.nodes() as f64,
+                    contacts_per_node: 2.0 * cs.contacts as f64 / sim.nodes() as f64,
+                });
+                eprintln!("{}", format_row(rows.last().unwrap()));
+            }
+        }
+    }
+    rows
+}
+
+fn format_row(r: &BenchRow) -> String {
+    format!(
+        "| {:>7} | {:<8} | {:>7} | {:>9.3e} | {:>9.3e} – {:>9.3e} | {:>8.1} | {:>6.0} | {:>8.2} |",
+        r.nodes,
+        r.case,
+        r.threads,
+        r.median_node_steps_per_s,
+        r.min_node_steps_per_s,
+        r.max_node_steps_per_s,
+        r.ns_per_node_step,
+        r.bytes_per_node,
+        r.contacts_per_node
+    )
+}
+
+pub fn format_table(rows: &[BenchRow]) -> String {
+    let mut s = String::from(
+        "| nodes   | case     | threads | median node-steps/s | range (min – max)     | ns/node-step | B/node | contacts/node |\n\
+         |---------|----------|---------|-----------|-------------------------|----------|--------|----------|\n",
+    );
+    for r in rows {
+        s.push_str(&format_row(r));
+        s.push('\n');
+    }
+    s
+}

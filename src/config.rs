@@ -1,0 +1,596 @@
+//! Run configuration (TOML, SI units), validation and derived quantities.
+//!
+//! Every key is documented in `examples/crumple.toml`. Validation refuses
+//! unknown keys, wrong types and impossible values with the key, the value
+//! and what is allowed, before anything is created on disk.
+
+use crate::lattice::Shape;
+use serde::{Deserialize, Serialize};
+
+/// The embedded default run (`crumple run` with no file).
+pub const DEFAULT_CONFIG: &str = include_str!("../examples/crumple.toml");
+
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot parse the config: {0}")]
+    Parse(String),
+    #[error("`{key}` = {value}: {allowed}")]
+    Invalid { key: String, value: String, allowed: String },
+    #[error("cannot read {path}: {err}")]
+    Io { path: String, err: std::io::Error },
+}
+
+fn invalid(key: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> ConfigError {
+    ConfigError::Invalid { key: key.to_string(), value: value.to_string(), allowed: allowed.into() }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    #[serde(default)]
+    pub title: Option<String>,
+    pub material: Material,
+    pub sheet: Sheet,
+    #[serde(default)]
+    pub model: Model,
+    #[serde(default)]
+    pub contacts: Contacts,
+    #[serde(default)]
+    pub confinement: ConfinementCfg,
+    #[serde(default)]
+    pub integrator: Integrator,
+    #[serde(default)]
+    pub output: Output,
+    #[serde(default)]
+    pub run: RunCfg,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    /// Young's modulus Y (Pa).
+    pub youngs_modulus: f64,
+    /// Thickness h (m).
+    pub thickness: f64,
+    /// Mass density ρ (kg/m³).
+    pub density: f64,
+    /// Poisson ratio; the Seung lattice has exactly 1/3.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub poisson_ratio: Option<f64>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sheet {
+    /// rectangle | square | hexagon | disk
+    pub shape: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub side: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diagonal: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diameter: Option<f64>,
+    /// Nodes along the x extent of the sheet (≥ 3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nodes_across: Option<u64>,
+    /// Lattice constant a (m); alternative to `nodes_across`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lattice_constant: Option<f64>,
+    /// Angle of the lattice rows from the x axis (degrees).
+    #[serde(default)]
+    pub orientation: f64,
+    /// Amplitude of the random initial height perturbation (m); default a/100.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perturbation: Option<f64>,
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Model {
+    /// seung
+    #[serde(default = "default_model")]
+    pub kind: String,
+    /// Expert override of the spring constant k (N/m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spring_constant: Option<f64>,
+    /// Expert override of the hinge constant K (J).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hinge_constant: Option<f64>,
+}
+fn default_model() -> String {
+    "seung".into()
+}
+impl Default for Model {
+    fn default() -> Self {
+        Model { kind: default_model(), spring_constant: None, hinge_constant: None }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Contacts {
+    /// spheres | none
+    #[serde(default = "default_contacts")]
+    pub kind: String,
+    /// Contact stiffness k_c (N/m); default Y·h.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<f64>,
+    /// Skin of the candidate lists (m); default 0.3 a.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub skin: Option<f64>,
+}
+fn default_contacts() -> String {
+    "spheres".into()
+}
+impl Default for Contacts {
+    fn default() -> Self {
+        Contacts { kind: default_contacts(), stiffness: None, skin: None }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ConfinementCfg {
+    /// sphere | none
+    #[serde(default = "default_confinement")]
+    pub kind: String,
+    /// Initial shell radius R0 (m); default: just enclosing the sheet.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_radius: Option<f64>,
+    /// Shrink speed −dR/dt (m/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shrink_speed: Option<f64>,
+    /// Wall stiffness k_w (N/m per node); default Y·h.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<f64>,
+    /// Stop when R/R0 reaches this value.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop_radius_ratio: Option<f64>,
+    /// Stop when the volume fraction Φ = A h / (4πR³/3) reaches this value.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop_volume_fraction: Option<f64>,
+    /// Stop when the total confining force reaches this value (N).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop_force: Option<f64>,
+}
+fn default_confinement() -> String {
+    "sphere".into()
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Integrator {
+    /// Time step (s); default: safety × the stability limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_step: Option<f64>,
+    /// Fraction of the stability limit 2/ω_max used as the time step.
+    #[serde(default = "default_safety")]
+    pub safety: f64,
+    /// Viscous damping rate γ (1/s); default 10⁻³ √(k/m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping: Option<f64>,
+}
+fn default_safety() -> f64 {
+    0.5
+}
+impl Default for Integrator {
+    fn default() -> Self {
+        Integrator { time_step: None, safety: default_safety(), damping: None }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    /// Steps between time-series rows; default: about 1000 rows per run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timeseries_interval: Option<u64>,
+    /// Steps between snapshots; default: about 20 snapshots per run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub snapshot_interval: Option<u64>,
+    /// Write VTK snapshots at all.
+    #[serde(default = "yes")]
+    pub snapshots: bool,
+}
+fn yes() -> bool {
+    true
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RunCfg {
+    /// Hard cap on the number of steps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_steps: Option<u64>,
+}
+
+/// Everything derived from a validated config.
+#[derive(Clone, Debug, Serialize)]
+pub struct Derived {
+    pub shape: ShapeOut,
+    pub lattice_constant: f64,
+    pub nodes: usize,
+    pub edges: usize,
+    pub triangles: usize,
+    pub hinges: usize,
+    pub sheet_area: f64,
+    /// Seung spring constant k (N/m).
+    pub spring_constant: f64,
+    /// Seung hinge constant K (J).
+    pub hinge_constant: f64,
+    /// Continuum bending modulus κ = √3 K / 2 (J).
+    pub bending_modulus: f64,
+    /// Continuum 2D Young's modulus Y h = 2k/√3 (N/m).
+    pub stretching_modulus: f64,
+    /// Model thickness h = 2√2 √(K/k) (m).
+    pub model_thickness: f64,
+    pub node_mass: f64,
+    pub contact_stiffness: f64,
+    pub contact_diameter: f64,
+    pub contact_skin: f64,
+    pub wall_stiffness: f64,
+    /// Stability limit 2/ω_max (s).
+    pub stable_time_step: f64,
+    pub time_step: f64,
+    pub damping: f64,
+    pub initial_radius: f64,
+    pub final_radius: f64,
+    pub shrink_speed: f64,
+    /// Shell displacement per step in units of h.
+    pub shrink_per_step_over_h: f64,
+    /// Shell speed / sound speed √(Y/ρ).
+    pub mach: f64,
+    pub steps: u64,
+    pub timeseries_interval: u64,
+    pub snapshot_interval: u64,
+    pub perturbation: f64,
+    pub estimated_memory_bytes: u64,
+    pub warnings: Vec<String>,
+}
+
+#[derive(Clone, Copy, Debug, Serialize)]
+#[serde(tag = "shape", rename_all = "lowercase")]
+pub enum ShapeOut {
+    Rectangle { width: f64, height: f64 },
+    Hexagon { diagonal: f64 },
+    Disk { diameter: f64 },
+}
+
+impl ShapeOut {
+    pub fn shape(&self) -> Shape {
+        match *self {
+            ShapeOut::Rectangle { width, height } => Shape::Rectangle { width, height },
+            ShapeOut::Hexagon { diagonal } => Shape::Hexagon { diagonal },
+            ShapeOut::Disk { diameter } => Shape::Disk { diameter },
+        }
+    }
+}
+
+/// Largest shell displacement per step allowed, in units of h.
+pub const MAX_SHRINK_PER_STEP: f64 = 0.01;
+
+fn positive(key: &str, v: f64) -> Result<f64, ConfigError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(invalid(key, v, "must be a finite number > 0"))
+    }
+}
+
+fn opt_positive(key: &str, v: Option<f64>) -> Result<Option<f64>, ConfigError> {
+    v.map(|x| positive(key, x)).transpose()
+}
+
+impl Config {
+    pub fn from_toml(text: &str) -> Result<Config, ConfigError> {
+        toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))
+    }
+
+    pub fn from_file(path: &std::path::Path) -> Result<Config, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|err| ConfigError::Io { path: path.display().to_string(), err })?;
+        Config::from_toml(&text)
+    }
+
+    /// Validate and compute every derived quantity. Nothing is written.
+    pub fn derive(&self) -> Result<Derived, ConfigError> {
+        let mut warnings = Vec::new();
+        let m = &self.material;
+        let y = positive("material.youngs_modulus", m.youngs_modulus)?;
+        let h = positive("material.thickness", m.thickness)?;
+        let rho = positive("material.density", m.density)?;
+        if let Some(nu) = m.poisson_ratio
+            && (nu - 1.0 / 3.0).abs() > 1e-6
+        {
+            return Err(invalid(
+                "material.poisson_ratio",
+                nu,
+                "the Seung lattice model has Poisson ratio exactly 1/3; remove the key or set 0.3333333333",
+            ));
+        }
+        // Sheet outline.
+        let s = &self.sheet;
+        let given: Vec<(&str, Option<f64>)> = vec![
+            ("width", s.width),
+            ("height", s.height),
+            ("side", s.side),
+            ("diagonal", s.diagonal),
+            ("diameter", s.diameter),
+        ];
+        let (needs, shape): (&[&str], Option<ShapeOut>) = match s.shape.as_str() {
+            "rectangle" => (&["width", "height"], None),
+            "square" => (&["side"], None),
+            "hexagon" => (&["diagonal"], None),
+            "disk" => (&["diameter"], None),
+            other => {
+                return Err(invalid(
+                    "sheet.shape",
+                    format!("\"{other}\""),
+                    "one of \"rectangle\", \"square\", \"hexagon\", \"disk\"",
+                ));
+            }
+        };
+        for (k, v) in &given {
+            let key = format!("sheet.{k}");
+            if needs.contains(k) {
+                match v {
+                    None => {
+                        return Err(invalid(&key, "(missing)", format!("shape \"{}\" needs sheet.{}", s.shape, needs.join(" and sheet."))));
+                    }
+                    Some(x) => {
+                        positive(&key, *x)?;
+                    }
+                }
+            } else if let Some(x) = v {
+                return Err(invalid(&key, x, format!("not used by shape \"{}\", which takes sheet.{}", s.shape, needs.join(" and sheet."))));
+            }
+        }
+        let shape = shape.unwrap_or(match s.shape.as_str() {
+            "rectangle" => ShapeOut::Rectangle { width: s.width.unwrap(), height: s.height.unwrap() },
+            "square" => ShapeOut::Rectangle { width: s.side.unwrap(), height: s.side.unwrap() },
+            "hexagon" => ShapeOut::Hexagon { diagonal: s.diagonal.unwrap() },
+            _ => ShapeOut::Disk { diameter: s.diameter.unwrap() },
+        });
+        let width = shape.shape().width();
+        let a = match (s.nodes_across, s.lattice_constant) {
+            (Some(_), Some(_)) => {
+                return Err(invalid("sheet.lattice_constant", s.lattice_constant.unwrap(), "give either sheet.nodes_across or sheet.lattice_constant, not both"));
+            }
+            (None, None) => {
+                return Err(invalid("sheet.nodes_across", "(missing)", "give sheet.nodes_across (≥ 3) or sheet.lattice_constant (m)"));
+            }
+            (Some(n), None) => {
+                if n < 3 {
+                    return Err(invalid("sheet.nodes_across", n, "must be at least 3 nodes across the sheet"));
+                }
+                if n > 100_000 {
+                    return Err(invalid("sheet.nodes_across", n, "at most 100000 (that is already ~10¹⁰ nodes)"));
+                }
+                width / (n - 1) as f64
+            }
+            (None, Some(a)) => {
+                let a = positive("sheet.lattice_constant", a)?;
+                if width / a < 2.0 {
+                    return Err(invalid("sheet.lattice_constant", a, format!("must give at least 3 nodes across the sheet: at most {:.4e} m", width / 2.0)));
+                }
+                if width / a > 1e5 {
+                    return Err(invalid("sheet.lattice_constant", a, "too small: more than 100000 nodes across"));
+                }
+                a
+            }
+        };
+        if !s.orientation.is_finite() {
+            return Err(invalid("sheet.orientation", s.orientation, "must be a finite angle in degrees"));
+        }
+        let perturbation = match s.perturbation {
+            None => 0.01 * a,
+            Some(p) if p.is_finite() && p >= 0.0 && p <= width => p,
+            Some(p) => return Err(invalid("sheet.perturbation", p, "must be ≥ 0 and smaller than the sheet (m)")),
+        };
+        // Node count without building the mesh: area over area per node.
+        let est_nodes = (shape.shape().area() / (3f64.sqrt() / 2.0 * a * a)).ceil();
+        if est_nodes > 2e8 {
+            return Err(invalid("sheet.nodes_across", format!("{est_nodes:.3e} nodes"), "at most 2·10⁸ nodes"));
+        }
+        let mesh = crate::lattice::generate(shape.shape(), a, s.orientation.to_radians());
+        if mesh.triangles.is_empty() {
+            return Err(invalid("sheet.nodes_across", "", "the sheet has no triangles at this resolution"));
+        }
+        let topo = crate::topology::Topology::build(mesh.node_count(), &mesh.triangles)
+            .map_err(|e| invalid("sheet", "", e.to_string()))?;
+        let nodes = mesh.node_count();
+        let area = mesh.area();
+        // Model constants.
+        if self.model.kind != "seung" {
+            return Err(invalid("model.kind", format!("\"{}\"", self.model.kind), "\"seung\" (the beam model is not available yet)"));
+        }
+        let k = opt_positive("model.spring_constant", self.model.spring_constant)?
+            .unwrap_or(3f64.sqrt() / 2.0 * y * h);
+        let kappa_mat = y * h * h * h / (12.0 * (1.0 - 1.0 / 9.0));
+        let kh = opt_positive("model.hinge_constant", self.model.hinge_constant)?
+            .unwrap_or(2.0 * kappa_mat / 3f64.sqrt());
+        let kappa = 3f64.sqrt() / 2.0 * kh;
+        let h_model = 2.0 * 2f64.sqrt() * (kh / k).sqrt();
+        if self.model.spring_constant.is_some() || self.model.hinge_constant.is_some() {
+            warnings.push(format!(
+                "model constants overridden: the lattice now represents Y h = {:.4e} N/m, h = {:.4e} m, κ = {:.4e} J",
+                2.0 * k / 3f64.sqrt(), h_model, kappa
+            ));
+        }
+        let mass = rho * h * area / nodes as f64;
+        // Contacts.
+        let (kc, skin) = match self.contacts.kind.as_str() {
+            "spheres" => {
+                let kc = opt_positive("contacts.stiffness", self.contacts.stiffness)?.unwrap_or(y * h);
+                let skin = opt_positive("contacts.skin", self.contacts.skin)?.unwrap_or(0.3 * a);
+                if skin > 5.0 * a {
+                    return Err(invalid("contacts.skin", skin, format!("at most 5 a = {:.4e} m", 5.0 * a)));
+                }
+                if (a - h).abs() > 0.05 * h {
+                    warnings.push(format!(
+                        "node-sphere contacts make the sheet effectively a = {a:.4e} m thick, but h = {h:.4e} m; \
+                         with spheres, a lattice constant equal to h is consistent (thesis §3.3)"
+                    ));
+                }
+                (kc, skin)
+            }
+            "none" => {
+                if self.contacts.stiffness.is_some() || self.contacts.skin.is_some() {
+                    return Err(invalid("contacts.kind", "\"none\"", "contacts.stiffness and contacts.skin need kind = \"spheres\""));
+                }
+                (0.0, 0.0)
+            }
+            other => {
+                return Err(invalid("contacts.kind", format!("\"{other}\""), "one of \"spheres\", \"none\" (triangle contacts are not available yet)"));
+            }
+        };
+        // Confinement.
+        let c = &self.confinement;
+        let enclosing = mesh.reference.iter().map(|p| p.length()).fold(0.0, f64::max) + perturbation + 0.5 * h;
+        let (kw, r0, speed) = match c.kind.as_str() {
+            "sphere" => {
+                let kw = opt_positive("confinement.stiffness", c.stiffness)?.unwrap_or(y * h);
+                let r0 = opt_positive("confinement.initial_radius", c.initial_radius)?.unwrap_or(enclosing);
+                let speed = match c.shrink_speed {
+                    None => return Err(invalid("confinement.shrink_speed", "(missing)", "the sphere needs a shrink speed −dR/dt in m/s")),
+                    Some(v) => positive("confinement.shrink_speed", v)?,
+                };
+                if c.stop_radius_ratio.is_none() && c.stop_volume_fraction.is_none() && c.stop_force.is_none() && self.run.max_steps.is_none() {
+                    return Err(invalid("confinement.stop_radius_ratio", "(missing)", "give at least one of confinement.stop_radius_ratio, stop_volume_fraction, stop_force or run.max_steps"));
+                }
+                (kw, r0, speed)
+            }
+            "none" => {
+                if self.run.max_steps.is_none() {
+                    return Err(invalid("run.max_steps", "(missing)", "without a confinement the run needs run.max_steps"));
+                }
+                (0.0, enclosing, 0.0)
+            }
+            other => return Err(invalid("confinement.kind", format!("\"{other}\""), "one of \"sphere\", \"none\"")),
+        };
+        if let Some(rr) = c.stop_radius_ratio
+            && !(rr.is_finite() && rr > 0.0 && rr < 1.0)
+        {
+            return Err(invalid("confinement.stop_radius_ratio", rr, "must be between 0 and 1 (exclusive)"));
+        }
+        if let Some(phi) = c.stop_volume_fraction
+            && !(phi.is_finite() && phi > 0.0 && phi < 1.0)
+        {
+            return Err(invalid("confinement.stop_volume_fraction", phi, "must be between 0 and 1 (exclusive)"));
+        }
+        opt_positive("confinement.stop_force", c.stop_force)?;
+        // Time step from the stiffest terms: ω² ≤ (6k + 64K/a² + 6k_c + k_w)/m
+        // (springs: exact maximum of the triangular lattice; hinges: bound
+        // from an alternating out-of-plane mode; contacts: six neighbours).
+        let omega = ((6.0 * k + 64.0 * kh / (a * a) + 6.0 * kc + kw) / mass).sqrt();
+        let dt_stable = 2.0 / omega;
+        let i = &self.integrator;
+        if !(i.safety.is_finite() && i.safety > 0.0 && i.safety <= 1.0) {
+            return Err(invalid("integrator.safety", i.safety, "must be in (0, 1]"));
+        }
+        let dt = opt_positive("integrator.time_step", i.time_step)?.unwrap_or(i.safety * dt_stable);
+        if dt > dt_stable {
+            warnings.push(format!("integrator.time_step = {dt:.3e} s exceeds the stability limit {dt_stable:.3e} s: the run will blow up"));
+        }
+        let damping = match i.damping {
+            None => 1e-3 * (k / mass).sqrt(),
+            Some(g) if g.is_finite() && g >= 0.0 => g,
+            Some(g) => return Err(invalid("integrator.damping", g, "must be a finite rate ≥ 0 (1/s)")),
+        };
+        if damping * dt > 0.5 {
+            return Err(invalid("integrator.damping", damping, format!("γΔt must be below 0.5; at Δt = {dt:.3e} s that is γ < {:.3e} 1/s", 0.5 / dt)));
+        }
+        let per_step = speed * dt / h;
+        if per_step > MAX_SHRINK_PER_STEP {
+            return Err(invalid(
+                "confinement.shrink_speed",
+                speed,
+                format!(
+                    "the shell would move {per_step:.3e} h per step; at most {MAX_SHRINK_PER_STEP} h per step is allowed, i.e. shrink_speed ≤ {:.4e} m/s at Δt = {dt:.4e} s",
+                    MAX_SHRINK_PER_STEP * h / dt
+                ),
+            ));
+        }
+        // Final radius and steps.
+        let mut r_final: f64 = 0.0;
+        if let Some(rr) = c.stop_radius_ratio {
+            r_final = r_final.max(rr * r0);
+        }
+        if let Some(phi) = c.stop_volume_fraction {
+            r_final = r_final.max((3.0 * area * h / (4.0 * std::f64::consts::PI * phi)).cbrt());
+        }
+        if r_final >= r0 && c.kind == "sphere" {
+            return Err(invalid("confinement.stop_volume_fraction", format!("R_final = {r_final:.4e} m"), format!("the stop is reached before the start: R0 = {r0:.4e} m")));
+        }
+        let mut steps = if speed > 0.0 {
+            let r_end = if r_final > 0.0 { r_final } else { (3.0 * area * h / (4.0 * std::f64::consts::PI)).cbrt() };
+            ((r0 - r_end) / (speed * dt)).ceil() as u64
+        } else {
+            u64::MAX
+        };
+        if let Some(ms) = self.run.max_steps {
+            if ms == 0 {
+                return Err(invalid("run.max_steps", 0, "must be ≥ 1"));
+            }
+            steps = steps.min(ms);
+        }
+        let ts = match self.output.timeseries_interval {
+            Some(0) => return Err(invalid("output.timeseries_interval", 0, "must be ≥ 1 step")),
+            Some(n) => n,
+            None => (steps / 1000).max(1),
+        };
+        let snap = match self.output.snapshot_interval {
+            Some(0) => return Err(invalid("output.snapshot_interval", 0, "must be ≥ 1 step")),
+            Some(n) => n,
+            None => (steps / 20).max(1),
+        };
+        let snapshots_planned = if self.output.snapshots { steps / snap + 2 } else { 0 };
+        // Memory: state + topology + contact lists (about 12 candidates per node when crumpled).
+        let per_node = 4 * 24 + 3 * 16 + 3 * 32 + 6 * 4 + if kc > 0.0 { 24 + 8 + 12 * 4 + 40 } else { 0 };
+        let estimated_memory_bytes = (per_node * nodes) as u64;
+        let _ = snapshots_planned;
+        Ok(Derived {
+            shape,
+            lattice_constant: a,
+            nodes,
+            edges: topo.edges.len(),
+            triangles: mesh.triangles.len(),
+            hinges: topo.hinges.len(),
+            sheet_area: area,
+            spring_constant: k,
+            hinge_constant: kh,
+            bending_modulus: kappa,
+            stretching_modulus: 2.0 * k / 3f64.sqrt(),
+            model_thickness: h_model,
+            node_mass: mass,
+            contact_stiffness: kc,
+            contact_diameter: a,
+            contact_skin: skin,
+            wall_stiffness: kw,
+            stable_time_step: dt_stable,
+            time_step: dt,
+            damping,
+            initial_radius: r0,
+            final_radius: r_final,
+            shrink_speed: speed,
+            shrink_per_step_over_h: per_step,
+            mach: speed / (y / rho).sqrt(),
+            steps,
+            timeseries_interval: ts,
+            snapshot_interval: snap,
+            perturbation,
+            estimated_memory_bytes,
+            warnings,
+        })
+    }
+}

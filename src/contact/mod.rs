@@ -1,0 +1,30 @@
+//! Self-contact: broad phase (uniform grid) and contact laws.
+//!
+//! A contact model is a force term that also keeps its own candidate
+//! lists up to date (`update`), rebuilding them only when the largest node
+//! displacement since the last build exceeds half the skin.
+
+pub mod grid;
+pub mod spheres;
+
+use crate::forces::ForceTerm;
+use glam::DVec3;
+
+/// Counters reported in the time series.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ContactStats {
+    /// Candidate pairs in the current lists (each pair once).
+    pub candidates: u64,
+    /// Pairs in contact at the last force evaluation (each pair once).
+    pub contacts: u64,
+    /// Number of list rebuilds so far.
+    pub rebuilds: u64,
+}
+
+pub trait ContactModel: ForceTerm {
+    /// Rebuild candidate lists if needed. Returns true if rebuilt.
+    fn update(&mut self, x: &[DVec3]) -> bool;
+    fn stats(&self) -> ContactStats;
+    /// Bytes held by the contact data structures.
+    fn memory_bytes(&self) -> usize;
+}

@@ -1,0 +1,71 @@
+//! Force terms. Each term adds its forces (minus the exact gradient of its
+//! energy) into the force array and returns its energy. Terms that depend
+//! on time (confinement) get the time through their own protocol state.
+
+pub mod hinges;
+pub mod springs;
+
+use glam::DVec3;
+
+/// Which column of the energy books a term's energy belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum EnergyKind {
+    /// In-plane (stretching) elastic energy S.
+    Stretching,
+    /// Out-of-plane (bending) elastic energy B.
+    Bending,
+    /// Sheet–sheet contact (repulsion).
+    Contact,
+    /// Confinement (wall, shell, tool) energy.
+    Wall,
+}
+
+/// A conservative force term.
+pub trait ForceTerm: Send + Sync {
+    fn name(&self) -> &'static str;
+    fn kind(&self) -> EnergyKind;
+    /// Add `-∇E(x)` into `f` and return `E(x)`.
+    fn add_forces(&mut self, x: &[DVec3], f: &mut [DVec3]) -> f64;
+    /// Energy only (cold path).
+    fn energy(&self, x: &[DVec3]) -> f64;
+    /// Attribute the energy to nodes (cold path, for snapshots and maps):
+    /// adds each node's share into `out` (J). The shares sum to `energy`.
+    fn node_energies(&self, x: &[DVec3], out: &mut [f64]);
+}
+
+#[cfg(test)]
+pub(crate) mod fd {
+    //! Finite-difference gradient checks shared by the force-term tests.
+    use super::*;
+
+    /// Compare the forces of `term` at `x` with the central finite
+    /// difference of its energy, on every coordinate of every node in
+    /// `nodes`. Returns the largest error relative to the largest force.
+    pub fn max_rel_error(term: &mut dyn ForceTerm, x: &[DVec3], nodes: &[usize], step: f64) -> f64 {
+        let mut f = vec![DVec3::ZERO; x.len()];
+        let e0 = term.add_forces(x, &mut f);
+        let e_cold = term.energy(x);
+        assert!((e0 - e_cold).abs() <= 1e-12 * e0.abs().max(1e-300), "hot and cold energies differ");
+        let mut parts = vec![0.0; x.len()];
+        term.node_energies(x, &mut parts);
+        let sum: f64 = parts.iter().sum();
+        assert!((sum - e0).abs() <= 1e-9 * e0.abs().max(1e-300), "node energies do not sum to the energy");
+        let fmax = f.iter().map(|v| v.abs().max_element()).fold(0.0, f64::max);
+        assert!(fmax > 0.0, "test configuration has no force at all");
+        let mut worst: f64 = 0.0;
+        let mut y = x.to_vec();
+        for &i in nodes {
+            for c in 0..3 {
+                let orig = y[i][c];
+                y[i][c] = orig + step;
+                let ep = term.energy(&y);
+                y[i][c] = orig - step;
+                let em = term.energy(&y);
+                y[i][c] = orig;
+                let num = -(ep - em) / (2.0 * step);
+                worst = worst.max((num - f[i][c]).abs() / fmax);
+            }
+        }
+        worst
+    }
+}

@@ -1,0 +1,29 @@
+//! crumple: thin elastic sheets under confinement.
+//!
+//! The crate is organised by stage:
+//! * [`lattice`], [`topology`]: the sheet and its connectivity (built once);
+//! * [`forces`], [`contact`], [`confinement`]: force terms, each adding the
+//!   exact gradient of its own energy into the force array;
+//! * [`sim`]: state arrays, the integrator and the energy books;
+//! * [`config`], [`setup`]: TOML configuration, validation, construction;
+//! * [`run`], [`output`]: the run loop with its observers and files;
+//! * [`bench`]: throughput measurements.
+//!
+//! Parallel loops go through [`par`], which makes every result independent
+//! of the number of threads.
+
+pub mod bench;
+pub mod config;
+pub mod confinement;
+pub mod contact;
+pub mod forces;
+pub mod lattice;
+pub mod output;
+pub mod par;
+pub mod run;
+pub mod setup;
+pub mod sim;
+pub mod topology;
+
+/// Version string recorded in every run folder.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");

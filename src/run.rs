@@ -1,0 +1,406 @@
+//! The run loop and its observers: time series, snapshots, progress,
+//! summary. The order per step is: integrate (see [`crate::sim`]), then
+//! observers see the state at the end of the step, then stop conditions.
+
+use crate::config::{Config, Derived};
+use crate::forces::EnergyKind;
+use crate::output::{self, fmt_f64, vtk};
+use crate::sim::Simulation;
+use glam::DVec3;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("output folder {0} already exists and is not empty; use --overwrite to replace it")]
+    Exists(PathBuf),
+    #[error("cannot write {path}: {err}")]
+    Io { path: PathBuf, err: std::io::Error },
+    #[error("the run stopped: {0}")]
+    BlowUp(#[from] crate::sim::BlowUp),
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+    move |err| RunError::Io { path: path.to_path_buf(), err }
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    pub quiet: bool,
+    pub overwrite: bool,
+}
+
+/// What `summary.json` holds.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Summary {
+    pub version: &'static str,
+    pub status: String,
+    pub diagnosis: Option<String>,
+    pub nodes: usize,
+    pub steps: u64,
+    pub time: f64,
+    pub time_step: f64,
+    pub threads: usize,
+    pub wall_time_s: f64,
+    pub node_steps_per_s: f64,
+    pub radius_ratio: f64,
+    pub volume_fraction: f64,
+    pub energies: crate::sim::Energies,
+    pub kinetic: f64,
+    pub work: f64,
+    pub dissipated: f64,
+    /// (work − dissipated − ΔE_total) / work.
+    pub relative_balance_error: f64,
+    pub force: f64,
+    pub pressure: f64,
+    pub contacts: u64,
+    pub rebuilds: u64,
+    pub radius_of_gyration: f64,
+    pub snapshots: usize,
+}
+
+/// The config as run: every default filled in, plus the derived values.
+pub fn resolved_toml(cfg: &Config, d: &Derived) -> String {
+    let mut c = cfg.clone();
+    c.sheet.lattice_constant = Some(d.lattice_constant);
+    c.sheet.nodes_across = None;
+    c.sheet.perturbation = Some(d.perturbation);
+    c.material.poisson_ratio = Some(1.0 / 3.0);
+    c.model.spring_constant = Some(d.spring_constant);
+    c.model.hinge_constant = Some(d.hinge_constant);
+    if c.contacts.kind != "none" {
+        c.contacts.stiffness = Some(d.contact_stiffness);
+        c.contacts.skin = Some(d.contact_skin);
+    }
+    if c.confinement.kind != "none" {
+        c.confinement.initial_radius = Some(d.initial_radius);
+        c.confinement.stiffness = Some(d.wall_stiffness);
+    }
+    c.integrator.time_step = Some(d.time_step);
+    c.integrator.damping = Some(d.damping);
+    c.output.timeseries_interval = Some(d.timeseries_interval);
+    c.output.snapshot_interval = Some(d.snapshot_interval);
+    let mut s = format!("# crumple {} — the configuration as run, with every default and derived value.\n", crate::VERSION);
+    s.push_str(&toml::to_string(&c).unwrap_or_default());
+    s.push_str("\n# Derived quantities (not read back).\n[derived]\n");
+    if let Ok(toml::Value::Table(t)) = toml::Value::try_from(d) {
+        let mut t = t;
+        t.remove("shape");
+        t.remove("warnings");
+        s.push_str(&toml::to_string(&t).unwrap_or_default());
+    }
+    s
+}
+
+const HEADER: &str = "step,time,radius_ratio,volume_fraction,stretching,bending,contact,wall,kinetic,total,work,dissipated,balance_error,pressure,force,contacts,wall_contacts,candidates,rebuilds,radius_of_gyration";
+
+struct Observer {
+    dir: PathBuf,
+    csv: std::io::BufWriter<std::fs::File>,
+    pvd: Vec<(f64, String)>,
+    area: f64,
+    thickness: f64,
+    r0: f64,
+    e0: f64,
+    snapshots: bool,
+}
+
+impl Observer {
+    fn volume_fraction(&self, r: f64) -> f64 {
+        self.area * self.thickness / (4.0 / 3.0 * std::f64::consts::PI * r * r * r)
+    }
+
+    fn row(&mut self, s: &Simulation) -> Result<(), RunError> {
+        let e = s.energies;
+        let ke = s.kinetic_energy();
+        let total = s.total_energy();
+        let obs = s.confinement_obs().unwrap_or_default();
+        let cs = s.contact_stats();
+        let (rr, phi) = if obs.radius > 0.0 { (obs.radius / self.r0, self.volume_fraction(obs.radius)) } else { (f64::NAN, f64::NAN) };
+        let cols = [
+            fmt_f64(s.time),
+            fmt_f64(rr),
+            fmt_f64(phi),
+            fmt_f64(e.stretching),
+            fmt_f64(e.bending),
+            fmt_f64(e.contact),
+            fmt_f64(e.wall),
+            fmt_f64(ke),
+            fmt_f64(total),
+            fmt_f64(s.work),
+            fmt_f64(s.dissipated),
+            fmt_f64(s.work - s.dissipated - (total - self.e0)),
+            fmt_f64(obs.pressure),
+            fmt_f64(obs.force),
+        ];
+        writeln!(
+            self.csv,
+            "{},{},{},{},{},{},{}",
+            s.step,
+            cols.join(","),
+            cs.contacts,
+            obs.wall_contacts,
+            cs.candidates,
+            cs.rebuilds,
+            fmt_f64(s.radius_of_gyration())
+        )
+        .map_err(io(&self.dir))
+    }
+
+    fn snapshot(&mut self, s: &Simulation) -> Result<(), RunError> {
+        self.csv.flush().map_err(io(&self.dir))?;
+        if !self.snapshots {
+            return Ok(());
+        }
+        let n = s.nodes();
+        let node_area = self.area / n as f64;
+        let mut stretch = vec![0.0; n];
+        let mut bend = vec![0.0; n];
+        for t in &s.elastic {
+            match t.kind() {
+                EnergyKind::Stretching => t.node_energies(&s.x, &mut stretch),
+                EnergyKind::Bending => t.node_energies(&s.x, &mut bend),
+                _ => {}
+            }
+        }
+        stretch.iter_mut().for_each(|e| *e /= node_area);
+        bend.iter_mut().for_each(|e| *e /= node_area);
+        let total: Vec<f64> = stretch.iter().zip(&bend).map(|(a, b)| a + b).collect();
+        let disp: Vec<DVec3> = s.x.iter().zip(&s.x0).map(|(a, b)| *a - *b).collect();
+        let doc = vtk::vtu(
+            &s.x,
+            &s.topo.triangles,
+            &[
+                vtk::Field::Vector("displacement", &disp),
+                vtk::Field::Vector("velocity", &s.v),
+                vtk::Field::Vector("reference", &s.x0),
+                vtk::Field::Scalar("energy_density", &total),
+                vtk::Field::Scalar("stretching_energy_density", &stretch),
+                vtk::Field::Scalar("bending_energy_density", &bend),
+            ],
+        );
+        let name = format!("snapshots/snap_{:09}.vtu", s.step);
+        let path = self.dir.join(&name);
+        output::write_atomic(&path, doc.as_bytes()).map_err(io(&path))?;
+        self.pvd.push((s.time, name));
+        let pvd_path = self.dir.join("sheet.pvd");
+        output::write_atomic(&pvd_path, vtk::pvd(&self.pvd).as_bytes()).map_err(io(&pvd_path))
+    }
+}
+
+/// Prepare an empty run folder. Refuses a non-empty existing one unless
+/// `overwrite`, in which case the old crumple outputs are removed.
+pub fn prepare_dir(dir: &Path, overwrite: bool) -> Result<(), RunError> {
+    if dir.exists() {
+        let nonempty = std::fs::read_dir(dir).map_err(io(dir))?.next().is_some();
+        if nonempty && !overwrite {
+            return Err(RunError::Exists(dir.to_path_buf()));
+        }
+        if nonempty {
+            for f in ["timeseries.csv", "summary.json", "config.resolved.toml", "sheet.pvd"] {
+                let _ = std::fs::remove_file(dir.join(f));
+            }
+            let _ = std::fs::remove_dir_all(dir.join("snapshots"));
+        }
+    }
+    std::fs::create_dir_all(dir.join("snapshots")).map_err(io(dir))
+}
+
+/// Run a validated config into `dir`.
+pub fn run(cfg: &Config, d: &Derived, dir: &Path, opts: &RunOptions) -> Result<Summary, RunError> {
+    prepare_dir(dir, opts.overwrite)?;
+    let p = dir.join("config.resolved.toml");
+    output::write_atomic(&p, resolved_toml(cfg, d).as_bytes()).map_err(io(&p))?;
+    let mut sim = crate::setup::build(cfg, d);
+    let csv_path = dir.join("timeseries.csv");
+    let file = std::fs::File::create(&csv_path).map_err(io(&csv_path))?;
+    let mut obs = Observer {
+        dir: dir.to_path_buf(),
+        csv: std::io::BufWriter::new(file),
+        pvd: Vec::new(),
+        area: d.sheet_area,
+        thickness: cfg.material.thickness,
+        r0: d.initial_radius,
+        e0: sim.total_energy(),
+        snapshots: cfg.output.snapshots,
+    };
+    writeln!(obs.csv, "{HEADER}").map_err(io(&csv_path))?;
+    obs.row(&sim)?;
+    obs.snapshot(&sim)?;
+    let stops = &cfg.confinement;
+    let r_stop = d.final_radius;
+    let progress = Progress::new(d.steps, opts.quiet);
+    let start = Instant::now();
+    let status;
+    let mut diagnosis = None;
+    let mut last_snap = 0;
+    loop {
+        if let Err(e) = sim.step().and_then(|_| {
+            if sim.step % d.timeseries_interval == 0 {
+                sim.check_health(cfg.material.thickness.max(d.lattice_constant))
+            } else {
+                Ok(())
+            }
+        }) {
+            let status = "blown_up".to_string();
+            diagnosis = Some(e.to_string());
+            obs.row(&sim)?;
+            obs.csv.flush().map_err(io(&csv_path))?;
+            progress.finish();
+            let summary = make_summary(&sim, &obs, d, start, status, diagnosis);
+            write_summary(dir, &summary)?;
+            return Err(RunError::BlowUp(e));
+        }
+        let o = sim.confinement_obs().unwrap_or_default();
+        let done = sim.step >= d.steps
+            || (r_stop > 0.0 && o.radius <= r_stop)
+            || stops.stop_force.is_some_and(|f| o.force >= f);
+        if sim.step % d.timeseries_interval == 0 || done {
+            obs.row(&sim)?;
+        }
+        if sim.step % d.snapshot_interval == 0 || done {
+            obs.snapshot(&sim)?;
+            last_snap = sim.step;
+        }
+        progress.update(&sim, &obs);
+        if done {
+            if stops.stop_force.is_some_and(|f| o.force >= f) {
+                status = "completed: confining force reached".into();
+            } else if r_stop > 0.0 && o.radius <= r_stop {
+                status = "completed: final radius reached".into();
+            } else {
+                status = "completed: step limit reached".into();
+            }
+            break;
+        }
+    }
+    let _ = last_snap;
+    obs.csv.flush().map_err(io(&csv_path))?;
+    progress.finish();
+    let summary = make_summary(&sim, &obs, d, start, status, diagnosis);
+    write_summary(dir, &summary)?;
+    Ok(summary)
+}
+
+fn make_summary(sim: &Simulation, obs: &Observer, d: &Derived, start: Instant, status: String, diagnosis: Option<String>) -> Summary {
+    let wall = start.elapsed().as_secs_f64();
+    let o = sim.confinement_obs().unwrap_or_default();
+    let total = sim.total_energy();
+    let cs = sim.contact_stats();
+    Summary {
+        version: crate::VERSION,
+        status,
+        diagnosis,
+        nodes: sim.nodes(),
+        steps: sim.step,
+        time: sim.time,
+        time_step: d.time_step,
+        threads: rayon::current_num_threads(),
+        wall_time_s: wall,
+        node_steps_per_s: sim.step as f64 * sim.nodes() as f64 / wall.max(1e-9),
+        radius_ratio: o.radius / obs.r0,
+        volume_fraction: if o.radius > 0.0 { obs.volume_fraction(o.radius) } else { f64::NAN },
+        energies: sim.energies,
+        kinetic: sim.kinetic_energy(),
+        work: sim.work,
+        dissipated: sim.dissipated,
+        relative_balance_error: (sim.work - sim.dissipated - (total - obs.e0)) / sim.work.abs().max(f64::MIN_POSITIVE),
+        force: o.force,
+        pressure: o.pressure,
+        contacts: cs.contacts,
+        rebuilds: cs.rebuilds,
+        radius_of_gyration: sim.radius_of_gyration(),
+        snapshots: obs.pvd.len(),
+    }
+}
+
+fn write_summary(dir: &Path, s: &Summary) -> Result<(), RunError> {
+    let p = dir.join("summary.json");
+    let text = serde_json::to_string_pretty(s).unwrap_or_default();
+    output::write_atomic(&p, text.as_bytes()).map_err(io(&p))
+}
+
+/// Progress bar on a terminal, plain log lines otherwise.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    log: bool,
+    last: std::cell::Cell<Instant>,
+    total: u64,
+}
+
+impl Progress {
+    fn new(total: u64, quiet: bool) -> Self {
+        let tty = std::io::stderr().is_terminal();
+        let bar = (!quiet && tty).then(|| {
+            let b = indicatif::ProgressBar::new(total);
+            b.set_style(
+                indicatif::ProgressStyle::with_template("{bar:30} {percent:>3}% ETA {eta:>4} {msg}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b
+        });
+        Progress { bar, log: !quiet && !tty, last: std::cell::Cell::new(Instant::now()), total }
+    }
+
+    fn message(sim: &Simulation, obs: &Observer) -> String {
+        let o = sim.confinement_obs().unwrap_or_default();
+        format!(
+            "step {} R/R0 {:.3} Φ {:.3} E {:.3e} J",
+            sim.step,
+            o.radius / obs.r0,
+            obs.volume_fraction(o.radius.max(f64::MIN_POSITIVE)),
+            sim.energies.stretching + sim.energies.bending
+        )
+    }
+
+    fn update(&self, sim: &Simulation, obs: &Observer) {
+        if sim.step % 256 != 0 {
+            return;
+        }
+        if let Some(b) = &self.bar {
+            b.set_position(sim.step);
+            b.set_message(Self::message(sim, obs));
+        } else if self.log && self.last.get().elapsed().as_secs_f64() > 10.0 {
+            self.last.set(Instant::now());
+            eprintln!("[crumple] {:5.1}% {}", 100.0 * sim.step as f64 / self.total.max(1) as f64, Self::message(sim, obs));
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// Human-readable report of a validated config (`crumple check`).
+pub fn check_report(cfg: &Config, d: &Derived) -> String {
+    let h = cfg.material.thickness;
+    let mut s = String::new();
+    let mut line = |k: &str, v: String| s.push_str(&format!("{k:<34} {v}\n"));
+    line("sheet", format!("{:?}", d.shape));
+    line("lattice constant a", format!("{:.6e} m ({:.3} h)", d.lattice_constant, d.lattice_constant / h));
+    line("nodes / edges / triangles / hinges", format!("{} / {} / {} / {}", d.nodes, d.edges, d.triangles, d.hinges));
+    line("sheet area", format!("{:.6e} m²", d.sheet_area));
+    line("spring constant k", format!("{:.6e} N/m", d.spring_constant));
+    line("hinge constant K", format!("{:.6e} J", d.hinge_constant));
+    line("bending modulus κ = √3K/2", format!("{:.6e} J", d.bending_modulus));
+    line("stretching modulus Yh = 2k/√3", format!("{:.6e} N/m", d.stretching_modulus));
+    line("model thickness 2√2√(K/k)", format!("{:.6e} m", d.model_thickness));
+    line("node mass", format!("{:.6e} kg", d.node_mass));
+    line("contact stiffness / diameter / skin", format!("{:.4e} N/m / {:.4e} m / {:.4e} m", d.contact_stiffness, d.contact_diameter, d.contact_skin));
+    line("wall stiffness", format!("{:.6e} N/m", d.wall_stiffness));
+    line("stability limit 2/ω_max", format!("{:.6e} s", d.stable_time_step));
+    line("time step", format!("{:.6e} s", d.time_step));
+    line("damping γ", format!("{:.6e} 1/s (γΔt = {:.2e})", d.damping, d.damping * d.time_step));
+    line("shell R0 → R_final", format!("{:.6e} m → {:.6e} m", d.initial_radius, d.final_radius));
+    line("shrink speed", format!("{:.4e} m/s ({:.3e} h per step, Mach {:.2e})", d.shrink_speed, d.shrink_per_step_over_h, d.mach));
+    line("steps to the end", format!("{}{}", d.steps, if cfg.confinement.stop_force.is_some() { " (at most; the force stop may come first)" } else { "" }));
+    line("time series / snapshot interval", format!("{} / {} steps", d.timeseries_interval, d.snapshot_interval));
+    line("estimated memory", format!("{:.1} MiB", d.estimated_memory_bytes as f64 / (1 << 20) as f64));
+    for w in &d.warnings {
+        s.push_str(&format!("warning: {w}\n"));
+    }
+    s
+}

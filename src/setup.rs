@@ -1,0 +1,53 @@
+//! Build a [`Simulation`] from a validated config.
+
+use crate::confinement::SphereShell;
+use crate::config::{Config, Derived};
+use crate::contact::ContactModel;
+use crate::contact::spheres::NodeSpheres;
+use crate::forces::ForceTerm;
+use crate::forces::hinges::Hinges;
+use crate::forces::springs::Springs;
+use crate::lattice;
+use crate::sim::Simulation;
+use crate::topology::Topology;
+use glam::DVec3;
+
+/// The sheet, its initial (perturbed) positions and the simulation.
+pub fn build(cfg: &Config, d: &Derived) -> Simulation {
+    let mesh = lattice::generate(d.shape.shape(), d.lattice_constant, cfg.sheet.orientation.to_radians());
+    let topo = Topology::build(mesh.node_count(), &mesh.triangles).expect("validated mesh");
+    let x0 = mesh.reference.clone();
+    let mut x = x0.clone();
+    lattice::perturb_heights(&mut x, d.perturbation, cfg.sheet.seed);
+    let elastic: Vec<Box<dyn ForceTerm>> = vec![
+        Box::new(Springs::new(&topo, &x0, d.spring_constant)),
+        Box::new(Hinges::new(&topo, d.hinge_constant)),
+    ];
+    let contact: Option<Box<dyn ContactModel>> = match cfg.contacts.kind.as_str() {
+        "spheres" => Some(Box::new(NodeSpheres::new(&topo, d.contact_diameter, d.contact_stiffness, d.contact_skin))),
+        _ => None,
+    };
+    let center = x.iter().copied().sum::<DVec3>() / x.len() as f64;
+    let confinement: Option<Box<dyn crate::confinement::Confinement>> = match cfg.confinement.kind.as_str() {
+        "sphere" => Some(Box::new(SphereShell::new(
+            center,
+            d.initial_radius,
+            d.shrink_speed,
+            d.wall_stiffness,
+            x.len(),
+        ))),
+        _ => None,
+    };
+    Simulation::new(
+        topo,
+        x0,
+        x,
+        d.node_mass,
+        d.time_step,
+        d.damping,
+        cfg.material.thickness,
+        elastic,
+        contact,
+        confinement,
+    )
+}

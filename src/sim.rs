@@ -1,0 +1,309 @@
+//! The simulation: state arrays, force terms, the integrator and the
+//! energy books.
+//!
+//! Run-loop order (one call to [`Simulation::step`], the "OBABO" splitting):
+//! 1. damping over half a step, integrated exactly: `v ← v e^{−γΔt/2}`; the
+//!    kinetic energy it removes is added to the dissipated energy;
+//! 2. half kick `v += F/m Δt/2`, drift `x += v Δt`;
+//! 3. the confinement advances to t + Δt;
+//! 4. contact lists are updated if needed; all forces are computed at the
+//!    new positions; the confinement books its work (trapezoidal in time);
+//! 5. half kick `v += F/m Δt/2`, then damping over half a step as in 1.
+//!
+//! Steps 2–5 are the symplectic leapfrog of thesis §3.5 (eqs. 3.14, 3.16)
+//! with positions and velocities known at the same time. Damping acts at
+//! full steps only, where it changes the leapfrog's kinetic energy
+//! (see [`Simulation::leapfrog_kinetic_energy`]) by exactly what is booked
+//! as dissipated, so work = Δ(energy) + dissipation holds to the bounded
+//! O(Δt²) error of the leapfrog, with no drift.
+
+use crate::confinement::{Confinement, ConfinementObs};
+use crate::contact::{ContactModel, ContactStats};
+use crate::forces::{EnergyKind, ForceTerm};
+use crate::par::{self, SharedMut};
+use crate::topology::Topology;
+use glam::DVec3;
+
+/// Energies by kind at the last force evaluation (J).
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct Energies {
+    pub stretching: f64,
+    pub bending: f64,
+    pub contact: f64,
+    pub wall: f64,
+}
+
+impl Energies {
+    pub fn potential(&self) -> f64 {
+        self.stretching + self.bending + self.contact + self.wall
+    }
+    fn add(&mut self, kind: EnergyKind, e: f64) {
+        match kind {
+            EnergyKind::Stretching => self.stretching += e,
+            EnergyKind::Bending => self.bending += e,
+            EnergyKind::Contact => self.contact += e,
+            EnergyKind::Wall => self.wall += e,
+        }
+    }
+}
+
+/// A numerical failure, with what a user needs to fix it.
+#[derive(Debug, thiserror::Error)]
+pub enum BlowUp {
+    #[error(
+        "step {step}: node {node} moved {moved:.3e} m in one step ({frac:.2} of the sheet thickness h); \
+         the dynamics is no longer resolved. Likely cause: time step too large for the stiffest term \
+         (try a smaller integrator.safety or integrator.time_step), or a compression too fast for the sheet to follow"
+    )]
+    TooFast { step: u64, node: usize, moved: f64, frac: f64 },
+    #[error("step {step}: {what} is not finite ({value}); the integration has diverged. Likely cause: time step too large")]
+    NonFinite { step: u64, what: &'static str, value: f64 },
+    #[error(
+        "step {step}: a node is {depth:.3e} m outside the confining shell ({frac:.2} h); it is escaping. \
+         Likely cause: the shell shrinks too fast or the wall stiffness (confinement.stiffness) is too low"
+    )]
+    Escape { step: u64, depth: f64, frac: f64 },
+}
+
+pub struct Simulation {
+    pub topo: Topology,
+    /// Reference (material) positions.
+    pub x0: Vec<DVec3>,
+    pub x: Vec<DVec3>,
+    pub v: Vec<DVec3>,
+    pub f: Vec<DVec3>,
+    /// Node mass (kg); uniform over the sheet.
+    pub mass: f64,
+    /// Time step (s).
+    pub dt: f64,
+    /// Viscous damping rate γ (1/s): force −γ m v.
+    pub damping: f64,
+    /// Sheet thickness h (m), for the blow-up criteria.
+    pub thickness: f64,
+    pub elastic: Vec<Box<dyn ForceTerm>>,
+    pub contact: Option<Box<dyn ContactModel>>,
+    pub confinement: Option<Box<dyn Confinement>>,
+    pub step: u64,
+    pub time: f64,
+    /// Work done on the sheet by the confinement, integrated (J).
+    pub work: f64,
+    /// Energy removed by damping, integrated (J).
+    pub dissipated: f64,
+    pub energies: Energies,
+    scratch: Vec<[f64; 2]>,
+    scratch1: Vec<f64>,
+}
+
+impl Simulation {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        topo: Topology,
+        x0: Vec<DVec3>,
+        x: Vec<DVec3>,
+        mass: f64,
+        dt: f64,
+        damping: f64,
+        thickness: f64,
+        elastic: Vec<Box<dyn ForceTerm>>,
+        contact: Option<Box<dyn ContactModel>>,
+        confinement: Option<Box<dyn Confinement>>,
+    ) -> Self {
+        let n = x.len();
+        let mut s = Simulation {
+            topo,
+            x0,
+            x,
+            v: vec![DVec3::ZERO; n],
+            f: vec![DVec3::ZERO; n],
+            mass,
+            dt,
+            damping,
+            thickness,
+            elastic,
+            contact,
+            confinement,
+            step: 0,
+            time: 0.0,
+            work: 0.0,
+            dissipated: 0.0,
+            energies: Energies::default(),
+            scratch: vec![[0.0; 2]; par::chunks_for(n)],
+            scratch1: vec![0.0; par::chunks_for(n)],
+        };
+        s.compute_forces();
+        s
+    }
+
+    pub fn nodes(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Zero and recompute all forces at the current positions.
+    pub fn compute_forces(&mut self) {
+        let x = &self.x;
+        let f = &mut self.f;
+        let fp = SharedMut::new(f);
+        par::chunked_for(f.len(), |r| {
+            for i in r {
+                // SAFETY: disjoint chunks.
+                unsafe { *fp.get(i) = DVec3::ZERO };
+            }
+        });
+        let mut en = Energies::default();
+        for t in &mut self.elastic {
+            en.add(t.kind(), t.add_forces(x, f));
+        }
+        if let Some(c) = &mut self.contact {
+            c.update(x);
+            en.add(c.kind(), c.add_forces(x, f));
+        }
+        if let Some(c) = &mut self.confinement {
+            en.add(c.kind(), c.add_forces(x, f));
+            self.work += c.take_work();
+        }
+        self.energies = en;
+    }
+
+    /// Advance one time step. Returns a diagnosis if the dynamics is no
+    /// longer resolved.
+    pub fn step(&mut self) -> Result<(), BlowUp> {
+        let dt = self.dt;
+        let hdt = 0.5 * dt;
+        let inv_m = 1.0 / self.mass;
+        let decay = (-0.5 * self.damping * dt).exp();
+        let half_m = 0.5 * self.mass;
+        let (x, v, f) = (SharedMut::new(&mut self.x), SharedMut::new(&mut self.v), &self.f);
+        let n = f.len();
+        // O(Δt/2) B(Δt/2) A(Δt): [dissipated energy, max squared displacement]
+        let [diss, max_d2] = par::chunked_reduce(
+            n,
+            &mut self.scratch,
+            [0.0, 0.0],
+            |a, b| [a[0] + b[0], a[1].max(b[1])],
+            |r| {
+                let (mut d, mut m) = (0.0, 0.0f64);
+                for i in r {
+                    // SAFETY: node i belongs to this chunk only.
+                    let (xi, vi) = unsafe { (x.get(i), v.get(i)) };
+                    let v2 = vi.length_squared();
+                    let mut vv = *vi * decay;
+                    d += v2 - vv.length_squared();
+                    vv += f[i] * (inv_m * hdt);
+                    let dx = vv * dt;
+                    m = m.max(dx.length_squared());
+                    *xi += dx;
+                    *vi = vv;
+                }
+                [d * half_m, m]
+            },
+        );
+        self.dissipated += diss;
+        let moved = max_d2.sqrt();
+        if !moved.is_finite() || !self.dissipated.is_finite() {
+            return Err(BlowUp::NonFinite { step: self.step, what: "node displacement", value: moved });
+        }
+        if moved > 0.1 * self.thickness {
+            let node = (0..n)
+                .max_by(|&a, &b| self.v[a].length_squared().total_cmp(&self.v[b].length_squared()))
+                .unwrap_or(0);
+            return Err(BlowUp::TooFast { step: self.step, node, moved, frac: moved / self.thickness });
+        }
+        if let Some(c) = &mut self.confinement {
+            c.advance(dt);
+        }
+        self.compute_forces();
+        // B(Δt/2) O(Δt/2)
+        let (v, f) = (SharedMut::new(&mut self.v), &self.f);
+        let diss = par::chunked_sum(n, &mut self.scratch1, |r| {
+            let mut d = 0.0;
+            for i in r {
+                // SAFETY: disjoint chunks.
+                let vi = unsafe { v.get(i) };
+                let vv = *vi + f[i] * (inv_m * hdt);
+                let v2 = vv.length_squared();
+                *vi = vv * decay;
+                d += v2 - vi.length_squared();
+            }
+            d * half_m
+        });
+        self.dissipated += diss;
+        self.step += 1;
+        self.time += dt;
+        Ok(())
+    }
+
+    /// Kinetic energy ½ m Σ v² at the full step (J).
+    pub fn kinetic_energy(&self) -> f64 {
+        0.5 * self.mass * self.v.iter().map(|v| v.length_squared()).sum::<f64>()
+    }
+
+    /// Kinetic energy of the energy books: ½ m Σ v₋·v₊, the product of the
+    /// half-step velocities v± = v ± F Δt/(2m) of the leapfrog, which equals
+    /// ½ m Σ v² − Δt²/(8m) Σ |F|². This is the kinetic energy the scheme
+    /// conserves exactly for harmonic forces (½ m v₋·v₊ + V is invariant),
+    /// so the books do not pick up the O((ωΔt)²) oscillation that ½ m v²
+    /// has in the stiff lattice modes.
+    pub fn leapfrog_kinetic_energy(&self) -> f64 {
+        let f2: f64 = self.f.iter().map(|f| f.length_squared()).sum();
+        self.kinetic_energy() - self.dt * self.dt / (8.0 * self.mass) * f2
+    }
+
+    /// Total mechanical energy of the books: potential + leapfrog kinetic (J).
+    pub fn total_energy(&self) -> f64 {
+        self.energies.potential() + self.leapfrog_kinetic_energy()
+    }
+
+    pub fn contact_stats(&self) -> ContactStats {
+        self.contact.as_ref().map(|c| c.stats()).unwrap_or_default()
+    }
+
+    pub fn confinement_obs(&self) -> Option<ConfinementObs> {
+        self.confinement.as_ref().map(|c| c.observables())
+    }
+
+    /// Radius of gyration, Rg² = Σ|r − r̄|²/N (m).
+    pub fn radius_of_gyration(&self) -> f64 {
+        let n = self.x.len() as f64;
+        let mean = self.x.iter().copied().sum::<DVec3>() / n;
+        (self.x.iter().map(|p| (*p - mean).length_squared()).sum::<f64>() / n).sqrt()
+    }
+
+    /// Check the state for non-finite values and escaped nodes.
+    pub fn check_health(&self, max_escape: f64) -> Result<(), BlowUp> {
+        let e = self.total_energy();
+        if !e.is_finite() {
+            return Err(BlowUp::NonFinite { step: self.step, what: "total energy", value: e });
+        }
+        if let Some(c) = &self.confinement {
+            let depth = c.escape_depth(&self.x);
+            if depth > max_escape {
+                return Err(BlowUp::Escape { step: self.step, depth, frac: depth / self.thickness });
+            }
+        }
+        Ok(())
+    }
+
+    /// Per-node elastic energy (stretching + bending), J per node.
+    pub fn node_elastic_energies(&self) -> Vec<f64> {
+        let mut out = vec![0.0; self.nodes()];
+        for t in &self.elastic {
+            t.node_energies(&self.x, &mut out);
+        }
+        out
+    }
+
+    /// Approximate bytes held by the simulation's arrays.
+    pub fn memory_bytes(&self) -> usize {
+        let v3 = std::mem::size_of::<DVec3>();
+        let n = self.nodes();
+        let state = 4 * n * v3; // x0, x, v, f
+        let topo = 8 * self.topo.edges.len()
+            + 16 * self.topo.hinges.len()
+            + 12 * self.topo.triangles.len()
+            + 4 * (self.topo.nbr.len() + self.topo.nbr_start.len())
+            + n;
+        // Force terms keep their own copy of the connectivity and rest data.
+        let terms = 16 * self.topo.edges.len() + 16 * self.topo.hinges.len();
+        state + topo + terms + self.contact.as_ref().map(|c| c.memory_bytes()).unwrap_or(0)
+    }
+}
