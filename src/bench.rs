@@ -36,7 +36,9 @@ pub fn square_config(nodes: usize, contacts: bool, shrink: Option<f64>, stop_phi
     let conf = match shrink {
         Some(v) => format!(
             "kind = \"sphere\"\nshrink_speed = {v:e}\n{}",
-            stop_phi.map(|p| format!("stop_volume_fraction = {p}\n")).unwrap_or_default()
+            stop_phi
+                .map(|p| format!("stop_volume_fraction = {p}\n"))
+                .unwrap_or_default()
         ),
         None => "kind = \"none\"\n".into(),
     };
@@ -57,20 +59,31 @@ fn cache_path(nodes: usize) -> PathBuf {
 fn crumpled_positions(nodes: usize, quiet: bool) -> Vec<DVec3> {
     let path = cache_path(nodes);
     if let Ok(bytes) = std::fs::read(&path) {
-        let v: Vec<f64> = bytes.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+        let v: Vec<f64> = bytes
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect();
         let pos: Vec<DVec3> = v.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect();
-        let n = square_config(nodes, true, None, None).derive().map(|d| d.nodes).unwrap_or(0);
+        let n = square_config(nodes, true, None, None)
+            .derive()
+            .map(|d| d.nodes)
+            .unwrap_or(0);
         if pos.len() == n {
             return pos;
         }
     }
     // Shrink at 90% of the largest allowed speed.
-    let probe = square_config(nodes, true, Some(1.0), Some(0.3)).derive().expect("bench config");
+    let probe = square_config(nodes, true, Some(1.0), Some(0.3))
+        .derive()
+        .expect("bench config");
     let speed = 0.9 * crate::config::MAX_SHRINK_PER_STEP * 1e-4 / probe.time_step;
     let cfg = square_config(nodes, true, Some(speed), Some(0.3));
     let d = cfg.derive().expect("bench config");
     if !quiet {
-        eprintln!("bench: crumpling a {}-node sheet to Φ = 0.3 ({} steps, cached for next time)", d.nodes, d.steps);
+        eprintln!(
+            "bench: crumpling a {}-node sheet to Φ = 0.3 ({} steps, cached for next time)",
+            d.nodes, d.steps
+        );
     }
     let mut sim = setup::build(&cfg, &d);
     let r_stop = d.final_radius;
@@ -79,7 +92,12 @@ fn crumpled_positions(nodes: usize, quiet: bool) -> Vec<DVec3> {
             panic!("bench preparation blew up: {e}");
         }
     }
-    let bytes: Vec<u8> = sim.x.iter().flat_map(|p| p.to_array()).flat_map(|x| x.to_le_bytes()).collect();
+    let bytes: Vec<u8> = sim
+        .x
+        .iter()
+        .flat_map(|p| p.to_array())
+        .flat_map(|x| x.to_le_bytes())
+        .collect();
     let _ = std::fs::create_dir_all(path.parent().unwrap());
     let _ = std::fs::write(&path, bytes);
     sim.x
@@ -88,11 +106,18 @@ fn crumpled_positions(nodes: usize, quiet: bool) -> Vec<DVec3> {
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }
 
 fn time_case(sim: &mut Simulation, threads: usize, repeats: usize) -> (u64, Vec<f64>) {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
     pool.install(|| {
         let n = sim.nodes() as f64;
         // About 0.5 s per repeat at 2·10⁷ node-steps/s.
@@ -129,7 +154,11 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize) -> Vec
                 cfg
             };
             let d = cfg.derive().expect("bench config");
-            let x_start = if contacts { Some(crumpled_positions(nodes, false)) } else { None };
+            let x_start = if contacts {
+                Some(crumpled_positions(nodes, false))
+            } else {
+                None
+            };
             for &t in threads {
                 let mut sim = setup::build(&cfg, &d);
                 if let Some(x) = &x_start {

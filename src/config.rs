@@ -15,13 +15,21 @@ pub enum ConfigError {
     #[error("cannot parse the config: {0}")]
     Parse(String),
     #[error("`{key}` = {value}: {allowed}")]
-    Invalid { key: String, value: String, allowed: String },
+    Invalid {
+        key: String,
+        value: String,
+        allowed: String,
+    },
     #[error("cannot read {path}: {err}")]
     Io { path: String, err: std::io::Error },
 }
 
 fn invalid(key: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> ConfigError {
-    ConfigError::Invalid { key: key.to_string(), value: value.to_string(), allowed: allowed.into() }
+    ConfigError::Invalid {
+        key: key.to_string(),
+        value: value.to_string(),
+        allowed: allowed.into(),
+    }
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -112,7 +120,11 @@ fn default_model() -> String {
 }
 impl Default for Model {
     fn default() -> Self {
-        Model { kind: default_model(), spring_constant: None, hinge_constant: None }
+        Model {
+            kind: default_model(),
+            spring_constant: None,
+            hinge_constant: None,
+        }
     }
 }
 
@@ -134,7 +146,11 @@ fn default_contacts() -> String {
 }
 impl Default for Contacts {
     fn default() -> Self {
-        Contacts { kind: default_contacts(), stiffness: None, skin: None }
+        Contacts {
+            kind: default_contacts(),
+            stiffness: None,
+            skin: None,
+        }
     }
 }
 
@@ -185,7 +201,11 @@ fn default_safety() -> f64 {
 }
 impl Default for Integrator {
     fn default() -> Self {
-        Integrator { time_step: None, safety: default_safety(), damping: None }
+        Integrator {
+            time_step: None,
+            safety: default_safety(),
+            damping: None,
+        }
     }
 }
 
@@ -297,8 +317,10 @@ impl Config {
     }
 
     pub fn from_file(path: &std::path::Path) -> Result<Config, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|err| ConfigError::Io { path: path.display().to_string(), err })?;
+        let text = std::fs::read_to_string(path).map_err(|err| ConfigError::Io {
+            path: path.display().to_string(),
+            err,
+        })?;
         Config::from_toml(&text)
     }
 
@@ -345,66 +367,133 @@ impl Config {
             if needs.contains(k) {
                 match v {
                     None => {
-                        return Err(invalid(&key, "(missing)", format!("shape \"{}\" needs sheet.{}", s.shape, needs.join(" and sheet."))));
+                        return Err(invalid(
+                            &key,
+                            "(missing)",
+                            format!("shape \"{}\" needs sheet.{}", s.shape, needs.join(" and sheet.")),
+                        ));
                     }
                     Some(x) => {
                         positive(&key, *x)?;
                     }
                 }
             } else if let Some(x) = v {
-                return Err(invalid(&key, x, format!("not used by shape \"{}\", which takes sheet.{}", s.shape, needs.join(" and sheet."))));
+                return Err(invalid(
+                    &key,
+                    x,
+                    format!(
+                        "not used by shape \"{}\", which takes sheet.{}",
+                        s.shape,
+                        needs.join(" and sheet.")
+                    ),
+                ));
             }
         }
         let shape = shape.unwrap_or(match s.shape.as_str() {
-            "rectangle" => ShapeOut::Rectangle { width: s.width.unwrap(), height: s.height.unwrap() },
-            "square" => ShapeOut::Rectangle { width: s.side.unwrap(), height: s.side.unwrap() },
-            "hexagon" => ShapeOut::Hexagon { diagonal: s.diagonal.unwrap() },
-            _ => ShapeOut::Disk { diameter: s.diameter.unwrap() },
+            "rectangle" => ShapeOut::Rectangle {
+                width: s.width.unwrap(),
+                height: s.height.unwrap(),
+            },
+            "square" => ShapeOut::Rectangle {
+                width: s.side.unwrap(),
+                height: s.side.unwrap(),
+            },
+            "hexagon" => ShapeOut::Hexagon {
+                diagonal: s.diagonal.unwrap(),
+            },
+            _ => ShapeOut::Disk {
+                diameter: s.diameter.unwrap(),
+            },
         });
         let width = shape.shape().width();
         let a = match (s.nodes_across, s.lattice_constant) {
             (Some(_), Some(_)) => {
-                return Err(invalid("sheet.lattice_constant", s.lattice_constant.unwrap(), "give either sheet.nodes_across or sheet.lattice_constant, not both"));
+                return Err(invalid(
+                    "sheet.lattice_constant",
+                    s.lattice_constant.unwrap(),
+                    "give either sheet.nodes_across or sheet.lattice_constant, not both",
+                ));
             }
             (None, None) => {
-                return Err(invalid("sheet.nodes_across", "(missing)", "give sheet.nodes_across (≥ 3) or sheet.lattice_constant (m)"));
+                return Err(invalid(
+                    "sheet.nodes_across",
+                    "(missing)",
+                    "give sheet.nodes_across (≥ 3) or sheet.lattice_constant (m)",
+                ));
             }
             (Some(n), None) => {
                 if n < 3 {
-                    return Err(invalid("sheet.nodes_across", n, "must be at least 3 nodes across the sheet"));
+                    return Err(invalid(
+                        "sheet.nodes_across",
+                        n,
+                        "must be at least 3 nodes across the sheet",
+                    ));
                 }
                 if n > 100_000 {
-                    return Err(invalid("sheet.nodes_across", n, "at most 100000 (that is already ~10¹⁰ nodes)"));
+                    return Err(invalid(
+                        "sheet.nodes_across",
+                        n,
+                        "at most 100000 (that is already ~10¹⁰ nodes)",
+                    ));
                 }
                 width / (n - 1) as f64
             }
             (None, Some(a)) => {
                 let a = positive("sheet.lattice_constant", a)?;
                 if width / a < 2.0 {
-                    return Err(invalid("sheet.lattice_constant", a, format!("must give at least 3 nodes across the sheet: at most {:.4e} m", width / 2.0)));
+                    return Err(invalid(
+                        "sheet.lattice_constant",
+                        a,
+                        format!(
+                            "must give at least 3 nodes across the sheet: at most {:.4e} m",
+                            width / 2.0
+                        ),
+                    ));
                 }
                 if width / a > 1e5 {
-                    return Err(invalid("sheet.lattice_constant", a, "too small: more than 100000 nodes across"));
+                    return Err(invalid(
+                        "sheet.lattice_constant",
+                        a,
+                        "too small: more than 100000 nodes across",
+                    ));
                 }
                 a
             }
         };
         if !s.orientation.is_finite() {
-            return Err(invalid("sheet.orientation", s.orientation, "must be a finite angle in degrees"));
+            return Err(invalid(
+                "sheet.orientation",
+                s.orientation,
+                "must be a finite angle in degrees",
+            ));
         }
         let perturbation = match s.perturbation {
             None => 0.01 * a,
             Some(p) if p.is_finite() && p >= 0.0 && p <= width => p,
-            Some(p) => return Err(invalid("sheet.perturbation", p, "must be ≥ 0 and smaller than the sheet (m)")),
+            Some(p) => {
+                return Err(invalid(
+                    "sheet.perturbation",
+                    p,
+                    "must be ≥ 0 and smaller than the sheet (m)",
+                ));
+            }
         };
         // Node count without building the mesh: area over area per node.
         let est_nodes = (shape.shape().area() / (3f64.sqrt() / 2.0 * a * a)).ceil();
         if est_nodes > 2e8 {
-            return Err(invalid("sheet.nodes_across", format!("{est_nodes:.3e} nodes"), "at most 2·10⁸ nodes"));
+            return Err(invalid(
+                "sheet.nodes_across",
+                format!("{est_nodes:.3e} nodes"),
+                "at most 2·10⁸ nodes",
+            ));
         }
         let mesh = crate::lattice::generate(shape.shape(), a, s.orientation.to_radians());
         if mesh.triangles.is_empty() {
-            return Err(invalid("sheet.nodes_across", "", "the sheet has no triangles at this resolution"));
+            return Err(invalid(
+                "sheet.nodes_across",
+                "",
+                "the sheet has no triangles at this resolution",
+            ));
         }
         let topo = crate::topology::Topology::build(mesh.node_count(), &mesh.triangles)
             .map_err(|e| invalid("sheet", "", e.to_string()))?;
@@ -412,19 +501,24 @@ impl Config {
         let area = mesh.area();
         // Model constants.
         if self.model.kind != "seung" {
-            return Err(invalid("model.kind", format!("\"{}\"", self.model.kind), "\"seung\" (the beam model is not available yet)"));
+            return Err(invalid(
+                "model.kind",
+                format!("\"{}\"", self.model.kind),
+                "\"seung\" (the beam model is not available yet)",
+            ));
         }
-        let k = opt_positive("model.spring_constant", self.model.spring_constant)?
-            .unwrap_or(3f64.sqrt() / 2.0 * y * h);
+        let k = opt_positive("model.spring_constant", self.model.spring_constant)?.unwrap_or(3f64.sqrt() / 2.0 * y * h);
         let kappa_mat = y * h * h * h / (12.0 * (1.0 - 1.0 / 9.0));
-        let kh = opt_positive("model.hinge_constant", self.model.hinge_constant)?
-            .unwrap_or(2.0 * kappa_mat / 3f64.sqrt());
+        let kh =
+            opt_positive("model.hinge_constant", self.model.hinge_constant)?.unwrap_or(2.0 * kappa_mat / 3f64.sqrt());
         let kappa = 3f64.sqrt() / 2.0 * kh;
         let h_model = 2.0 * 2f64.sqrt() * (kh / k).sqrt();
         if self.model.spring_constant.is_some() || self.model.hinge_constant.is_some() {
             warnings.push(format!(
                 "model constants overridden: the lattice now represents Y h = {:.4e} N/m, h = {:.4e} m, κ = {:.4e} J",
-                2.0 * k / 3f64.sqrt(), h_model, kappa
+                2.0 * k / 3f64.sqrt(),
+                h_model,
+                kappa
             ));
         }
         let mass = rho * h * area / nodes as f64;
@@ -434,7 +528,11 @@ impl Config {
                 let kc = opt_positive("contacts.stiffness", self.contacts.stiffness)?.unwrap_or(y * h);
                 let skin = opt_positive("contacts.skin", self.contacts.skin)?.unwrap_or(0.3 * a);
                 if skin > 5.0 * a {
-                    return Err(invalid("contacts.skin", skin, format!("at most 5 a = {:.4e} m", 5.0 * a)));
+                    return Err(invalid(
+                        "contacts.skin",
+                        skin,
+                        format!("at most 5 a = {:.4e} m", 5.0 * a),
+                    ));
                 }
                 if (a - h).abs() > 0.05 * h {
                     warnings.push(format!(
@@ -446,12 +544,20 @@ impl Config {
             }
             "none" => {
                 if self.contacts.stiffness.is_some() || self.contacts.skin.is_some() {
-                    return Err(invalid("contacts.kind", "\"none\"", "contacts.stiffness and contacts.skin need kind = \"spheres\""));
+                    return Err(invalid(
+                        "contacts.kind",
+                        "\"none\"",
+                        "contacts.stiffness and contacts.skin need kind = \"spheres\"",
+                    ));
                 }
                 (0.0, 0.0)
             }
             other => {
-                return Err(invalid("contacts.kind", format!("\"{other}\""), "one of \"spheres\", \"none\" (triangle contacts are not available yet)"));
+                return Err(invalid(
+                    "contacts.kind",
+                    format!("\"{other}\""),
+                    "one of \"spheres\", \"none\" (triangle contacts are not available yet)",
+                ));
             }
         };
         // Confinement.
@@ -462,31 +568,63 @@ impl Config {
                 let kw = opt_positive("confinement.stiffness", c.stiffness)?.unwrap_or(y * h);
                 let r0 = opt_positive("confinement.initial_radius", c.initial_radius)?.unwrap_or(enclosing);
                 let speed = match c.shrink_speed {
-                    None => return Err(invalid("confinement.shrink_speed", "(missing)", "the sphere needs a shrink speed −dR/dt in m/s")),
+                    None => {
+                        return Err(invalid(
+                            "confinement.shrink_speed",
+                            "(missing)",
+                            "the sphere needs a shrink speed −dR/dt in m/s",
+                        ));
+                    }
                     Some(v) => positive("confinement.shrink_speed", v)?,
                 };
-                if c.stop_radius_ratio.is_none() && c.stop_volume_fraction.is_none() && c.stop_force.is_none() && self.run.max_steps.is_none() {
-                    return Err(invalid("confinement.stop_radius_ratio", "(missing)", "give at least one of confinement.stop_radius_ratio, stop_volume_fraction, stop_force or run.max_steps"));
+                if c.stop_radius_ratio.is_none()
+                    && c.stop_volume_fraction.is_none()
+                    && c.stop_force.is_none()
+                    && self.run.max_steps.is_none()
+                {
+                    return Err(invalid(
+                        "confinement.stop_radius_ratio",
+                        "(missing)",
+                        "give at least one of confinement.stop_radius_ratio, stop_volume_fraction, stop_force or run.max_steps",
+                    ));
                 }
                 (kw, r0, speed)
             }
             "none" => {
                 if self.run.max_steps.is_none() {
-                    return Err(invalid("run.max_steps", "(missing)", "without a confinement the run needs run.max_steps"));
+                    return Err(invalid(
+                        "run.max_steps",
+                        "(missing)",
+                        "without a confinement the run needs run.max_steps",
+                    ));
                 }
                 (0.0, enclosing, 0.0)
             }
-            other => return Err(invalid("confinement.kind", format!("\"{other}\""), "one of \"sphere\", \"none\"")),
+            other => {
+                return Err(invalid(
+                    "confinement.kind",
+                    format!("\"{other}\""),
+                    "one of \"sphere\", \"none\"",
+                ));
+            }
         };
         if let Some(rr) = c.stop_radius_ratio
             && !(rr.is_finite() && rr > 0.0 && rr < 1.0)
         {
-            return Err(invalid("confinement.stop_radius_ratio", rr, "must be between 0 and 1 (exclusive)"));
+            return Err(invalid(
+                "confinement.stop_radius_ratio",
+                rr,
+                "must be between 0 and 1 (exclusive)",
+            ));
         }
         if let Some(phi) = c.stop_volume_fraction
             && !(phi.is_finite() && phi > 0.0 && phi < 1.0)
         {
-            return Err(invalid("confinement.stop_volume_fraction", phi, "must be between 0 and 1 (exclusive)"));
+            return Err(invalid(
+                "confinement.stop_volume_fraction",
+                phi,
+                "must be between 0 and 1 (exclusive)",
+            ));
         }
         opt_positive("confinement.stop_force", c.stop_force)?;
         // Time step from the stiffest terms: ω² ≤ (6k + 64K/a² + 6k_c + k_w)/m
@@ -500,7 +638,9 @@ impl Config {
         }
         let dt = opt_positive("integrator.time_step", i.time_step)?.unwrap_or(i.safety * dt_stable);
         if dt > dt_stable {
-            warnings.push(format!("integrator.time_step = {dt:.3e} s exceeds the stability limit {dt_stable:.3e} s: the run will blow up"));
+            warnings.push(format!(
+                "integrator.time_step = {dt:.3e} s exceeds the stability limit {dt_stable:.3e} s: the run will blow up"
+            ));
         }
         let damping = match i.damping {
             None => 1e-3 * (k / mass).sqrt(),
@@ -508,7 +648,14 @@ impl Config {
             Some(g) => return Err(invalid("integrator.damping", g, "must be a finite rate ≥ 0 (1/s)")),
         };
         if damping * dt > 0.5 {
-            return Err(invalid("integrator.damping", damping, format!("γΔt must be below 0.5; at Δt = {dt:.3e} s that is γ < {:.3e} 1/s", 0.5 / dt)));
+            return Err(invalid(
+                "integrator.damping",
+                damping,
+                format!(
+                    "γΔt must be below 0.5; at Δt = {dt:.3e} s that is γ < {:.3e} 1/s",
+                    0.5 / dt
+                ),
+            ));
         }
         let per_step = speed * dt / h;
         if per_step > MAX_SHRINK_PER_STEP {
@@ -530,10 +677,18 @@ impl Config {
             r_final = r_final.max((3.0 * area * h / (4.0 * std::f64::consts::PI * phi)).cbrt());
         }
         if r_final >= r0 && c.kind == "sphere" {
-            return Err(invalid("confinement.stop_volume_fraction", format!("R_final = {r_final:.4e} m"), format!("the stop is reached before the start: R0 = {r0:.4e} m")));
+            return Err(invalid(
+                "confinement.stop_volume_fraction",
+                format!("R_final = {r_final:.4e} m"),
+                format!("the stop is reached before the start: R0 = {r0:.4e} m"),
+            ));
         }
         let mut steps = if speed > 0.0 {
-            let r_end = if r_final > 0.0 { r_final } else { (3.0 * area * h / (4.0 * std::f64::consts::PI)).cbrt() };
+            let r_end = if r_final > 0.0 {
+                r_final
+            } else {
+                (3.0 * area * h / (4.0 * std::f64::consts::PI)).cbrt()
+            };
             ((r0 - r_end) / (speed * dt)).ceil() as u64
         } else {
             u64::MAX

@@ -65,7 +65,10 @@ impl SphereShell {
             speed,
             stiffness,
             work: 0.0,
-            obs: ConfinementObs { radius: r0, ..Default::default() },
+            obs: ConfinementObs {
+                radius: r0,
+                ..Default::default()
+            },
             scratch: vec![[0.0; 4]; par::chunks_for(nodes)],
         }
     }
@@ -203,6 +206,10 @@ mod tests {
         let e1 = s.add_forces(&x, &mut f);
         let w = s.take_work();
         assert!(w > 0.0 && s.observables().force > 0.0);
-        assert!((w - (e1 - e0)).abs() < 1e-6 * w, "work {w} vs energy change {}", e1 - e0);
+        assert!(
+            (w - (e1 - e0)).abs() < 1e-6 * w,
+            "work {w} vs energy change {}",
+            e1 - e0
+        );
     }
 }

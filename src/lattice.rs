@@ -42,9 +42,7 @@ impl Shape {
 
     fn contains(&self, x: f64, y: f64, tol: f64) -> bool {
         match *self {
-            Shape::Rectangle { width, height } => {
-                x.abs() <= width / 2.0 + tol && y.abs() <= height / 2.0 + tol
-            }
+            Shape::Rectangle { width, height } => x.abs() <= width / 2.0 + tol && y.abs() <= height / 2.0 + tol,
             Shape::Hexagon { diagonal } => {
                 // Corners on the x axis at ±d/2; flat sides at y = ±(√3/4)d.
                 let r = diagonal / 2.0;
@@ -128,9 +126,9 @@ pub fn generate(shape: Shape, a: f64, orientation: f64) -> Mesh {
             let t1 = [(i, j), (i + 1, j), (up_l, j + 1)];
             let t2 = [(i + 1, j), (up_r, j + 1), (up_l, j + 1)];
             for t in [t1, t2] {
-                if t.iter().all(|&(p, q)| {
-                    p >= -ni && p <= ni && q >= -nj && q <= nj && inside[id(p, q)]
-                }) {
+                if t.iter()
+                    .all(|&(p, q)| p >= -ni && p <= ni && q >= -nj && q <= nj && inside[id(p, q)])
+                {
                     tris_lattice.push(t);
                 }
             }
@@ -153,10 +151,7 @@ pub fn generate(shape: Shape, a: f64, orientation: f64) -> Mesh {
             }
         }
     }
-    let triangles = tris_lattice
-        .iter()
-        .map(|t| t.map(|(p, q)| index[id(p, q)]))
-        .collect();
+    let triangles = tris_lattice.iter().map(|t| t.map(|(p, q)| index[id(p, q)])).collect();
     Mesh {
         reference,
         triangles,
@@ -206,8 +201,20 @@ mod tests {
     fn shapes_have_expected_area_and_orientation() {
         let a = 0.01;
         for (shape, orient) in [
-            (Shape::Rectangle { width: 1.0, height: 0.6 }, 0.0),
-            (Shape::Rectangle { width: 1.0, height: 0.6 }, std::f64::consts::FRAC_PI_2),
+            (
+                Shape::Rectangle {
+                    width: 1.0,
+                    height: 0.6,
+                },
+                0.0,
+            ),
+            (
+                Shape::Rectangle {
+                    width: 1.0,
+                    height: 0.6,
+                },
+                std::f64::consts::FRAC_PI_2,
+            ),
             (Shape::Hexagon { diagonal: 1.0 }, 0.0),
             (Shape::Disk { diameter: 1.0 }, 0.3),
         ] {

@@ -18,6 +18,7 @@ pub mod confinement;
 pub mod contact;
 pub mod forces;
 pub mod lattice;
+pub mod minimize;
 pub mod output;
 pub mod par;
 pub mod run;

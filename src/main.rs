@@ -107,7 +107,12 @@ fn dispatch(cmd: Cmd) -> ExitCode {
                 Err(e) => input_error(e),
             }
         }
-        Cmd::Run { config, out, overwrite, quiet } => {
+        Cmd::Run {
+            config,
+            out,
+            overwrite,
+            quiet,
+        } => {
             let cfg = match load(&config) {
                 Ok(c) => c,
                 Err(e) => return input_error(e),
@@ -149,12 +154,18 @@ fn dispatch(cmd: Cmd) -> ExitCode {
                     ExitCode::SUCCESS
                 }
                 Err(crumple::run::RunError::Exists(p)) => {
-                    eprintln!("error: output folder {} already exists and is not empty; use --overwrite to replace it, or choose another with -o", p.display());
+                    eprintln!(
+                        "error: output folder {} already exists and is not empty; use --overwrite to replace it, or choose another with -o",
+                        p.display()
+                    );
                     ExitCode::from(EXIT_INPUT)
                 }
                 Err(e @ crumple::run::RunError::BlowUp(_)) => {
                     eprintln!("error: {e}");
-                    eprintln!("the time series and summary.json in {} hold the state up to the failure", out.display());
+                    eprintln!(
+                        "the time series and summary.json in {} hold the state up to the failure",
+                        out.display()
+                    );
                     ExitCode::from(EXIT_BLOWUP)
                 }
                 Err(e) => {
@@ -163,7 +174,12 @@ fn dispatch(cmd: Cmd) -> ExitCode {
                 }
             }
         }
-        Cmd::Bench { nodes, thread_counts, repeats, json } => {
+        Cmd::Bench {
+            nodes,
+            thread_counts,
+            repeats,
+            json,
+        } => {
             let table = crumple::bench::run_benchmarks(&nodes, &thread_counts, repeats.max(1));
             print!("{}", crumple::bench::format_table(&table));
             if let Some(p) = json {

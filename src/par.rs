@@ -113,4 +113,3 @@ where
     });
     parts.iter().fold(identity, |a, &b| combine(a, b))
 }
-

@@ -22,7 +22,10 @@ pub enum RunError {
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
-    move |err| RunError::Io { path: path.to_path_buf(), err }
+    move |err| RunError::Io {
+        path: path.to_path_buf(),
+        err,
+    }
 }
 
 #[derive(Clone, Debug, Default)]
@@ -81,7 +84,10 @@ pub fn resolved_toml(cfg: &Config, d: &Derived) -> String {
     c.integrator.damping = Some(d.damping);
     c.output.timeseries_interval = Some(d.timeseries_interval);
     c.output.snapshot_interval = Some(d.snapshot_interval);
-    let mut s = format!("# crumple {} — the configuration as run, with every default and derived value.\n", crate::VERSION);
+    let mut s = format!(
+        "# crumple {} — the configuration as run, with every default and derived value.\n",
+        crate::VERSION
+    );
     s.push_str(&toml::to_string(&c).unwrap_or_default());
     s.push_str("\n# Derived quantities (not read back).\n[derived]\n");
     if let Ok(toml::Value::Table(t)) = toml::Value::try_from(d) {
@@ -117,7 +123,11 @@ impl Observer {
         let total = s.total_energy();
         let obs = s.confinement_obs().unwrap_or_default();
         let cs = s.contact_stats();
-        let (rr, phi) = if obs.radius > 0.0 { (obs.radius / self.r0, self.volume_fraction(obs.radius)) } else { (f64::NAN, f64::NAN) };
+        let (rr, phi) = if obs.radius > 0.0 {
+            (obs.radius / self.r0, self.volume_fraction(obs.radius))
+        } else {
+            (f64::NAN, f64::NAN)
+        };
         let cols = [
             fmt_f64(s.time),
             fmt_f64(rr),
@@ -237,7 +247,7 @@ pub fn run(cfg: &Config, d: &Derived, dir: &Path, opts: &RunOptions) -> Result<S
     let mut last_snap = 0;
     loop {
         if let Err(e) = sim.step().and_then(|_| {
-            if sim.step % d.timeseries_interval == 0 {
+            if sim.step.is_multiple_of(d.timeseries_interval) {
                 sim.check_health(cfg.material.thickness.max(d.lattice_constant))
             } else {
                 Ok(())
@@ -256,10 +266,10 @@ pub fn run(cfg: &Config, d: &Derived, dir: &Path, opts: &RunOptions) -> Result<S
         let done = sim.step >= d.steps
             || (r_stop > 0.0 && o.radius <= r_stop)
             || stops.stop_force.is_some_and(|f| o.force >= f);
-        if sim.step % d.timeseries_interval == 0 || done {
+        if sim.step.is_multiple_of(d.timeseries_interval) || done {
             obs.row(&sim)?;
         }
-        if sim.step % d.snapshot_interval == 0 || done {
+        if sim.step.is_multiple_of(d.snapshot_interval) || done {
             obs.snapshot(&sim)?;
             last_snap = sim.step;
         }
@@ -283,7 +293,14 @@ pub fn run(cfg: &Config, d: &Derived, dir: &Path, opts: &RunOptions) -> Result<S
     Ok(summary)
 }
 
-fn make_summary(sim: &Simulation, obs: &Observer, d: &Derived, start: Instant, status: String, diagnosis: Option<String>) -> Summary {
+fn make_summary(
+    sim: &Simulation,
+    obs: &Observer,
+    d: &Derived,
+    start: Instant,
+    status: String,
+    diagnosis: Option<String>,
+) -> Summary {
     let wall = start.elapsed().as_secs_f64();
     let o = sim.confinement_obs().unwrap_or_default();
     let total = sim.total_energy();
@@ -300,7 +317,11 @@ fn make_summary(sim: &Simulation, obs: &Observer, d: &Derived, start: Instant, s
         wall_time_s: wall,
         node_steps_per_s: sim.step as f64 * sim.nodes() as f64 / wall.max(1e-9),
         radius_ratio: o.radius / obs.r0,
-        volume_fraction: if o.radius > 0.0 { obs.volume_fraction(o.radius) } else { f64::NAN },
+        volume_fraction: if o.radius > 0.0 {
+            obs.volume_fraction(o.radius)
+        } else {
+            f64::NAN
+        },
         energies: sim.energies,
         kinetic: sim.kinetic_energy(),
         work: sim.work,
@@ -340,7 +361,12 @@ impl Progress {
             );
             b
         });
-        Progress { bar, log: !quiet && !tty, last: std::cell::Cell::new(Instant::now()), total }
+        Progress {
+            bar,
+            log: !quiet && !tty,
+            last: std::cell::Cell::new(Instant::now()),
+            total,
+        }
     }
 
     fn message(sim: &Simulation, obs: &Observer) -> String {
@@ -355,7 +381,7 @@ impl Progress {
     }
 
     fn update(&self, sim: &Simulation, obs: &Observer) {
-        if sim.step % 256 != 0 {
+        if !sim.step.is_multiple_of(256) {
             return;
         }
         if let Some(b) = &self.bar {
@@ -363,7 +389,11 @@ impl Progress {
             b.set_message(Self::message(sim, obs));
         } else if self.log && self.last.get().elapsed().as_secs_f64() > 10.0 {
             self.last.set(Instant::now());
-            eprintln!("[crumple] {:5.1}% {}", 100.0 * sim.step as f64 / self.total.max(1) as f64, Self::message(sim, obs));
+            eprintln!(
+                "[crumple] {:5.1}% {}",
+                100.0 * sim.step as f64 / self.total.max(1) as f64,
+                Self::message(sim, obs)
+            );
         }
     }
 
@@ -380,25 +410,69 @@ pub fn check_report(cfg: &Config, d: &Derived) -> String {
     let mut s = String::new();
     let mut line = |k: &str, v: String| s.push_str(&format!("{k:<34} {v}\n"));
     line("sheet", format!("{:?}", d.shape));
-    line("lattice constant a", format!("{:.6e} m ({:.3} h)", d.lattice_constant, d.lattice_constant / h));
-    line("nodes / edges / triangles / hinges", format!("{} / {} / {} / {}", d.nodes, d.edges, d.triangles, d.hinges));
+    line(
+        "lattice constant a",
+        format!("{:.6e} m ({:.3} h)", d.lattice_constant, d.lattice_constant / h),
+    );
+    line(
+        "nodes / edges / triangles / hinges",
+        format!("{} / {} / {} / {}", d.nodes, d.edges, d.triangles, d.hinges),
+    );
     line("sheet area", format!("{:.6e} m²", d.sheet_area));
     line("spring constant k", format!("{:.6e} N/m", d.spring_constant));
     line("hinge constant K", format!("{:.6e} J", d.hinge_constant));
     line("bending modulus κ = √3K/2", format!("{:.6e} J", d.bending_modulus));
-    line("stretching modulus Yh = 2k/√3", format!("{:.6e} N/m", d.stretching_modulus));
+    line(
+        "stretching modulus Yh = 2k/√3",
+        format!("{:.6e} N/m", d.stretching_modulus),
+    );
     line("model thickness 2√2√(K/k)", format!("{:.6e} m", d.model_thickness));
     line("node mass", format!("{:.6e} kg", d.node_mass));
-    line("contact stiffness / diameter / skin", format!("{:.4e} N/m / {:.4e} m / {:.4e} m", d.contact_stiffness, d.contact_diameter, d.contact_skin));
+    line(
+        "contact stiffness / diameter / skin",
+        format!(
+            "{:.4e} N/m / {:.4e} m / {:.4e} m",
+            d.contact_stiffness, d.contact_diameter, d.contact_skin
+        ),
+    );
     line("wall stiffness", format!("{:.6e} N/m", d.wall_stiffness));
     line("stability limit 2/ω_max", format!("{:.6e} s", d.stable_time_step));
     line("time step", format!("{:.6e} s", d.time_step));
-    line("damping γ", format!("{:.6e} 1/s (γΔt = {:.2e})", d.damping, d.damping * d.time_step));
-    line("shell R0 → R_final", format!("{:.6e} m → {:.6e} m", d.initial_radius, d.final_radius));
-    line("shrink speed", format!("{:.4e} m/s ({:.3e} h per step, Mach {:.2e})", d.shrink_speed, d.shrink_per_step_over_h, d.mach));
-    line("steps to the end", format!("{}{}", d.steps, if cfg.confinement.stop_force.is_some() { " (at most; the force stop may come first)" } else { "" }));
-    line("time series / snapshot interval", format!("{} / {} steps", d.timeseries_interval, d.snapshot_interval));
-    line("estimated memory", format!("{:.1} MiB", d.estimated_memory_bytes as f64 / (1 << 20) as f64));
+    line(
+        "damping γ",
+        format!("{:.6e} 1/s (γΔt = {:.2e})", d.damping, d.damping * d.time_step),
+    );
+    line(
+        "shell R0 → R_final",
+        format!("{:.6e} m → {:.6e} m", d.initial_radius, d.final_radius),
+    );
+    line(
+        "shrink speed",
+        format!(
+            "{:.4e} m/s ({:.3e} h per step, Mach {:.2e})",
+            d.shrink_speed, d.shrink_per_step_over_h, d.mach
+        ),
+    );
+    line(
+        "steps to the end",
+        format!(
+            "{}{}",
+            d.steps,
+            if cfg.confinement.stop_force.is_some() {
+                " (at most; the force stop may come first)"
+            } else {
+                ""
+            }
+        ),
+    );
+    line(
+        "time series / snapshot interval",
+        format!("{} / {} steps", d.timeseries_interval, d.snapshot_interval),
+    );
+    line(
+        "estimated memory",
+        format!("{:.1} MiB", d.estimated_memory_bytes as f64 / (1 << 20) as f64),
+    );
     for w in &d.warnings {
         s.push_str(&format!("warning: {w}\n"));
     }

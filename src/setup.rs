@@ -1,7 +1,7 @@
 //! Build a [`Simulation`] from a validated config.
 
-use crate::confinement::SphereShell;
 use crate::config::{Config, Derived};
+use crate::confinement::SphereShell;
 use crate::contact::ContactModel;
 use crate::contact::spheres::NodeSpheres;
 use crate::forces::ForceTerm;
@@ -24,7 +24,12 @@ pub fn build(cfg: &Config, d: &Derived) -> Simulation {
         Box::new(Hinges::new(&topo, d.hinge_constant)),
     ];
     let contact: Option<Box<dyn ContactModel>> = match cfg.contacts.kind.as_str() {
-        "spheres" => Some(Box::new(NodeSpheres::new(&topo, d.contact_diameter, d.contact_stiffness, d.contact_skin))),
+        "spheres" => Some(Box::new(NodeSpheres::new(
+            &topo,
+            d.contact_diameter,
+            d.contact_stiffness,
+            d.contact_skin,
+        ))),
         _ => None,
     };
     let center = x.iter().copied().sum::<DVec3>() / x.len() as f64;

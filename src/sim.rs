@@ -55,8 +55,15 @@ pub enum BlowUp {
          the dynamics is no longer resolved. Likely cause: time step too large for the stiffest term \
          (try a smaller integrator.safety or integrator.time_step), or a compression too fast for the sheet to follow"
     )]
-    TooFast { step: u64, node: usize, moved: f64, frac: f64 },
-    #[error("step {step}: {what} is not finite ({value}); the integration has diverged. Likely cause: time step too large")]
+    TooFast {
+        step: u64,
+        node: usize,
+        moved: f64,
+        frac: f64,
+    },
+    #[error(
+        "step {step}: {what} is not finite ({value}); the integration has diverged. Likely cause: time step too large"
+    )]
     NonFinite { step: u64, what: &'static str, value: f64 },
     #[error(
         "step {step}: a node is {depth:.3e} m outside the confining shell ({frac:.2} h); it is escaping. \
@@ -200,13 +207,22 @@ impl Simulation {
         self.dissipated += diss;
         let moved = max_d2.sqrt();
         if !moved.is_finite() || !self.dissipated.is_finite() {
-            return Err(BlowUp::NonFinite { step: self.step, what: "node displacement", value: moved });
+            return Err(BlowUp::NonFinite {
+                step: self.step,
+                what: "node displacement",
+                value: moved,
+            });
         }
         if moved > 0.1 * self.thickness {
             let node = (0..n)
                 .max_by(|&a, &b| self.v[a].length_squared().total_cmp(&self.v[b].length_squared()))
                 .unwrap_or(0);
-            return Err(BlowUp::TooFast { step: self.step, node, moved, frac: moved / self.thickness });
+            return Err(BlowUp::TooFast {
+                step: self.step,
+                node,
+                moved,
+                frac: moved / self.thickness,
+            });
         }
         if let Some(c) = &mut self.confinement {
             c.advance(dt);
@@ -272,12 +288,20 @@ impl Simulation {
     pub fn check_health(&self, max_escape: f64) -> Result<(), BlowUp> {
         let e = self.total_energy();
         if !e.is_finite() {
-            return Err(BlowUp::NonFinite { step: self.step, what: "total energy", value: e });
+            return Err(BlowUp::NonFinite {
+                step: self.step,
+                what: "total energy",
+                value: e,
+            });
         }
         if let Some(c) = &self.confinement {
             let depth = c.escape_depth(&self.x);
             if depth > max_escape {
-                return Err(BlowUp::Escape { step: self.step, depth, frac: depth / self.thickness });
+                return Err(BlowUp::Escape {
+                    step: self.step,
+                    depth,
+                    frac: depth / self.thickness,
+                });
             }
         }
         Ok(())

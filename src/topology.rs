@@ -201,12 +201,22 @@ mod tests {
 
     #[test]
     fn lattice_topology_counts_and_colourings() {
-        let m = generate(Shape::Rectangle { width: 1.0, height: 0.8 }, 0.05, 0.0);
+        let m = generate(
+            Shape::Rectangle {
+                width: 1.0,
+                height: 0.8,
+            },
+            0.05,
+            0.0,
+        );
         let t = Topology::build(m.node_count(), &m.triangles).unwrap();
         // Euler: V - E + F = 1 for a disk-like sheet.
         assert_eq!(t.nodes as i64 - t.edges.len() as i64 + m.triangles.len() as i64, 1);
         let interior_edges = t.hinges.len();
-        assert_eq!(2 * interior_edges + (t.edges.len() - interior_edges), 3 * m.triangles.len());
+        assert_eq!(
+            2 * interior_edges + (t.edges.len() - interior_edges),
+            3 * m.triangles.len()
+        );
         check_coloring(&t.edges, &t.edge_colors);
         check_coloring(&t.hinges, &t.hinge_colors);
         assert!(t.edge_colors.colors() <= 8, "{}", t.edge_colors.colors());
@@ -233,6 +243,9 @@ mod tests {
             Topology::build(4, &tris),
             Err(TopologyError::Orientation(0, 1))
         ));
-        assert!(matches!(Topology::build(3, &[[0, 1, 5]]), Err(TopologyError::BadIndex(0, 5, 3))));
+        assert!(matches!(
+            Topology::build(3, &[[0, 1, 5]]),
+            Err(TopologyError::BadIndex(0, 5, 3))
+        ));
     }
 }

@@ -170,27 +170,33 @@ impl ForceTerm for NodeSpheres {
         let n = x.len();
         let mut scratch = std::mem::take(&mut self.scratch);
         let (start, list) = (&self.start, &self.list);
-        let [e, c] = par::chunked_reduce(n, &mut scratch, [0.0, 0.0], |a, b| [a[0] + b[0], a[1] + b[1]], |r| {
-            let (mut e, mut cnt) = (0.0, 0.0);
-            for i in r {
-                let xi = x[i];
-                let mut fi = DVec3::ZERO;
-                for &j in &list[start[i] as usize..start[i + 1] as usize] {
-                    let d = xi - x[j as usize];
-                    let r2 = d.length_squared();
-                    if r2 < s2 {
-                        let r = r2.sqrt();
-                        let depth = s - r;
-                        fi += d * (kc * depth / r);
-                        e += depth * depth;
-                        cnt += 1.0;
+        let [e, c] = par::chunked_reduce(
+            n,
+            &mut scratch,
+            [0.0, 0.0],
+            |a, b| [a[0] + b[0], a[1] + b[1]],
+            |r| {
+                let (mut e, mut cnt) = (0.0, 0.0);
+                for i in r {
+                    let xi = x[i];
+                    let mut fi = DVec3::ZERO;
+                    for &j in &list[start[i] as usize..start[i + 1] as usize] {
+                        let d = xi - x[j as usize];
+                        let r2 = d.length_squared();
+                        if r2 < s2 {
+                            let r = r2.sqrt();
+                            let depth = s - r;
+                            fi += d * (kc * depth / r);
+                            e += depth * depth;
+                            cnt += 1.0;
+                        }
                     }
+                    // SAFETY: node i is written by its own chunk only.
+                    unsafe { *fp.get(i) += fi };
                 }
-                // SAFETY: node i is written by its own chunk only.
-                unsafe { *fp.get(i) += fi };
-            }
-            [e, cnt]
-        });
+                [e, cnt]
+            },
+        );
         self.scratch = scratch;
         self.stats.contacts = (c / 2.0) as u64;
         // Each pair counted twice: E = Σ_i Σ_j k (σ−r)²/2 / 2.
@@ -244,7 +250,14 @@ mod tests {
 
     /// A sheet folded over itself so that many non-bonded nodes overlap.
     fn folded() -> (Topology, Vec<DVec3>) {
-        let m = generate(Shape::Rectangle { width: 1.0, height: 0.5 }, 0.1, 0.0);
+        let m = generate(
+            Shape::Rectangle {
+                width: 1.0,
+                height: 0.5,
+            },
+            0.1,
+            0.0,
+        );
         let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
         let x: Vec<DVec3> = m
             .reference
@@ -252,7 +265,11 @@ mod tests {
             .enumerate()
             .map(|(i, p)| {
                 let i = i as u64;
-                let q = if p.x > 0.0 { DVec3::new(-p.x + 0.03, p.y + 0.02, 0.07) } else { *p };
+                let q = if p.x > 0.0 {
+                    DVec3::new(-p.x + 0.03, p.y + 0.02, 0.07)
+                } else {
+                    *p
+                };
                 q + 0.01 * DVec3::new(keyed_uniform(3, 0, i), keyed_uniform(3, 1, i), keyed_uniform(3, 2, i))
             })
             .collect();

@@ -100,7 +100,10 @@ impl ForceTerm for Hinges {
     }
 
     fn energy(&self, x: &[DVec3]) -> f64 {
-        self.hinges.iter().map(|h| self.k_hinge * (1.0 - Self::cos_of(x, h))).sum()
+        self.hinges
+            .iter()
+            .map(|h| self.k_hinge * (1.0 - Self::cos_of(x, h)))
+            .sum()
     }
 
     fn node_energies(&self, x: &[DVec3], out: &mut [f64]) {

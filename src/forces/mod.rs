@@ -45,11 +45,17 @@ pub(crate) mod fd {
         let mut f = vec![DVec3::ZERO; x.len()];
         let e0 = term.add_forces(x, &mut f);
         let e_cold = term.energy(x);
-        assert!((e0 - e_cold).abs() <= 1e-12 * e0.abs().max(1e-300), "hot and cold energies differ");
+        assert!(
+            (e0 - e_cold).abs() <= 1e-12 * e0.abs().max(1e-300),
+            "hot and cold energies differ"
+        );
         let mut parts = vec![0.0; x.len()];
         term.node_energies(x, &mut parts);
         let sum: f64 = parts.iter().sum();
-        assert!((sum - e0).abs() <= 1e-9 * e0.abs().max(1e-300), "node energies do not sum to the energy");
+        assert!(
+            (sum - e0).abs() <= 1e-9 * e0.abs().max(1e-300),
+            "node energies do not sum to the energy"
+        );
         let fmax = f.iter().map(|v| v.abs().max_element()).fold(0.0, f64::max);
         assert!(fmax > 0.0, "test configuration has no force at all");
         let mut worst: f64 = 0.0;

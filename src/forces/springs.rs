@@ -102,7 +102,14 @@ mod tests {
 
     #[test]
     fn spring_forces_are_the_energy_gradient() {
-        let m = generate(Shape::Rectangle { width: 1.0, height: 1.0 }, 0.1, 0.2);
+        let m = generate(
+            Shape::Rectangle {
+                width: 1.0,
+                height: 1.0,
+            },
+            0.1,
+            0.2,
+        );
         let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
         let mut x = m.reference.clone();
         for (i, p) in x.iter_mut().enumerate() {

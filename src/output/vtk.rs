@@ -32,22 +32,43 @@ pub fn vtu(points: &[DVec3], triangles: &[[u32; 3]], fields: &[Field]) -> String
     let mut s = String::new();
     s.push_str("<?xml version=\"1.0\"?>\n");
     s.push_str("<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n");
-    let _ = writeln!(s, "<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">", points.len(), triangles.len());
+    let _ = writeln!(
+        s,
+        "<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
+        points.len(),
+        triangles.len()
+    );
     s.push_str("<PointData>\n");
     for f in fields {
         match f {
             Field::Scalar(name, v) => data_array(&mut s, name, "Float64", 1, &f64_bytes(v.iter().copied())),
-            Field::Vector(name, v) => {
-                data_array(&mut s, name, "Float64", 3, &f64_bytes(v.iter().flat_map(|p| p.to_array())))
-            }
+            Field::Vector(name, v) => data_array(
+                &mut s,
+                name,
+                "Float64",
+                3,
+                &f64_bytes(v.iter().flat_map(|p| p.to_array())),
+            ),
         }
     }
     s.push_str("</PointData>\n<Points>\n");
-    data_array(&mut s, "Points", "Float64", 3, &f64_bytes(points.iter().flat_map(|p| p.to_array())));
+    data_array(
+        &mut s,
+        "Points",
+        "Float64",
+        3,
+        &f64_bytes(points.iter().flat_map(|p| p.to_array())),
+    );
     s.push_str("</Points>\n<Cells>\n");
-    let conn: Vec<u8> = triangles.iter().flatten().flat_map(|&i| (i as i64).to_le_bytes()).collect();
+    let conn: Vec<u8> = triangles
+        .iter()
+        .flatten()
+        .flat_map(|&i| (i as i64).to_le_bytes())
+        .collect();
     data_array(&mut s, "connectivity", "Int64", 1, &conn);
-    let offs: Vec<u8> = (1..=triangles.len()).flat_map(|i| (3 * i as i64).to_le_bytes()).collect();
+    let offs: Vec<u8> = (1..=triangles.len())
+        .flat_map(|i| (3 * i as i64).to_le_bytes())
+        .collect();
     data_array(&mut s, "offsets", "Int64", 1, &offs);
     let types = vec![5u8; triangles.len()]; // VTK_TRIANGLE
     data_array(&mut s, "types", "UInt8", 1, &types);

@@ -1,0 +1,212 @@
+//! The command line as a user meets it: the default run, `check`, and
+//! refusal of bad input with exit status 2 and nothing written.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_crumple"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("crumple-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+const DEFAULT: &str = include_str!("../examples/crumple.toml");
+
+/// Write a config derived from the default by replacing `from` with `to`.
+fn variant(name: &str, from: &str, to: &str) -> PathBuf {
+    assert!(DEFAULT.contains(from), "default config has no {from:?}");
+    let p = std::env::temp_dir().join(format!("crumple-cli-{}-{name}.toml", std::process::id()));
+    std::fs::write(&p, DEFAULT.replacen(from, to, 1)).unwrap();
+    p
+}
+
+#[test]
+fn check_prints_derived_quantities_of_the_default() {
+    let out = bin().arg("check").output().unwrap();
+    assert!(out.status.success());
+    let s = String::from_utf8_lossy(&out.stdout);
+    for k in [
+        "spring constant k",
+        "hinge constant K",
+        "bending modulus",
+        "node mass",
+        "time step",
+        "steps to the end",
+        "estimated memory",
+    ] {
+        assert!(s.contains(k), "check output lacks {k}:\n{s}");
+    }
+}
+
+#[test]
+fn bad_configs_are_refused_with_the_key_and_exit_status_2() {
+    let cases = [
+        ("unknown", "[material]\n", "[material]\ncolour = \"red\"\n", "colour"),
+        ("type", "thickness = 1.0e-4", "thickness = \"thin\"", "thickness"),
+        (
+            "negative",
+            "thickness = 1.0e-4",
+            "thickness = -1.0e-4",
+            "material.thickness",
+        ),
+        (
+            "nan",
+            "youngs_modulus = 1.0e9",
+            "youngs_modulus = nan",
+            "material.youngs_modulus",
+        ),
+        ("few", "nodes_across = 56", "nodes_across = 2", "sheet.nodes_across"),
+        (
+            "poisson",
+            "# poisson_ratio = 0.3333333333",
+            "poisson_ratio = 0.3",
+            "material.poisson_ratio",
+        ),
+        ("shape", "shape = \"square\"", "shape = \"triangle\"", "sheet.shape"),
+        (
+            "fast",
+            "shrink_speed = 1.0",
+            "shrink_speed = 1000.0",
+            "confinement.shrink_speed",
+        ),
+        (
+            "extra",
+            "side = 5.5e-3",
+            "side = 5.5e-3\ndiameter = 1.0",
+            "sheet.diameter",
+        ),
+        (
+            "phi",
+            "stop_volume_fraction = 0.3",
+            "stop_volume_fraction = 1.5",
+            "confinement.stop_volume_fraction",
+        ),
+    ];
+    for (name, from, to, key) in cases {
+        let cfg = variant(name, from, to);
+        for cmd in ["check", "run"] {
+            let out_dir = tmp(&format!("bad-{name}"));
+            let out = bin().args([cmd, cfg.to_str().unwrap(), "-o"]).arg(&out_dir).output();
+            let out = if cmd == "check" {
+                bin().args([cmd, cfg.to_str().unwrap()]).output().unwrap()
+            } else {
+                out.unwrap()
+            };
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(
+                out.status.code(),
+                Some(2),
+                "{name} ({cmd}): status {:?}, stderr {err}",
+                out.status
+            );
+            assert!(err.contains(key), "{name} ({cmd}): message does not name {key}: {err}");
+            assert!(!out_dir.exists(), "{name}: a run folder was created");
+        }
+    }
+}
+
+#[test]
+fn an_existing_run_folder_is_not_overwritten() {
+    let d = tmp("exists");
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("precious.txt"), "keep").unwrap();
+    let out = bin().args(["run", "--quiet", "-o"]).arg(&d).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--overwrite"));
+    assert_eq!(std::fs::read_to_string(d.join("precious.txt")).unwrap(), "keep");
+    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);
+    let _ = std::fs::remove_dir_all(d);
+}
+
+#[test]
+fn a_time_step_ten_times_too_large_stops_with_a_diagnosis() {
+    let check = bin().arg("check").output().unwrap();
+    let s = String::from_utf8_lossy(&check.stdout).to_string();
+    let line = s.lines().find(|l| l.starts_with("stability limit")).unwrap();
+    let limit: f64 = line.split_whitespace().rev().nth(1).unwrap().parse().unwrap();
+    let cfg = variant(
+        "blowup",
+        "# time_step = 2.0e-8",
+        &format!("time_step = {:e}", 10.0 * limit),
+    );
+    let d = tmp("blowup");
+    let out = bin()
+        .args(["run", "--quiet", cfg.to_str().unwrap(), "-o"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "stderr: {err}");
+    assert!(err.contains("time step"), "no diagnosis: {err}");
+    let summary = std::fs::read_to_string(d.join("summary.json")).unwrap();
+    assert!(summary.contains("blown_up"));
+    let _ = std::fs::remove_dir_all(d);
+}
+
+fn read_back(dir: &Path, nodes: usize) {
+    let out = Command::new("python3")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/read_vtk.py"))
+        .arg(dir)
+        .arg(nodes.to_string())
+        .output()
+        .expect("python3 is needed for the independent VTK reader");
+    assert!(
+        out.status.success(),
+        "independent reader failed: {}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    eprintln!("{}", String::from_utf8_lossy(&out.stdout));
+}
+
+#[test]
+fn the_default_run_completes_and_its_files_are_read_back_independently() {
+    let d = tmp("default");
+    let out = bin().args(["run", "--quiet", "-o"]).arg(&d).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["status"].as_str().unwrap().starts_with("completed"));
+    let phi = summary["volume_fraction"].as_f64().unwrap();
+    assert!(phi >= 0.299, "default run ended at Φ = {phi}");
+    assert!(summary["relative_balance_error"].as_f64().unwrap().abs() < 0.01);
+    let nodes = summary["nodes"].as_u64().unwrap() as usize;
+    // Time series: header and numeric rows with the documented columns.
+    let ts = std::fs::read_to_string(d.join("timeseries.csv")).unwrap();
+    let mut lines = ts.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for col in [
+        "step",
+        "time",
+        "radius_ratio",
+        "volume_fraction",
+        "stretching",
+        "bending",
+        "contact",
+        "wall",
+        "kinetic",
+        "work",
+        "dissipated",
+        "pressure",
+        "force",
+        "contacts",
+    ] {
+        assert!(header.contains(&col), "time series lacks {col}");
+    }
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() > 500);
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    let resolved = std::fs::read_to_string(d.join("config.resolved.toml")).unwrap();
+    assert!(resolved.contains(crumple::VERSION) && resolved.contains("time_step") && resolved.contains("[derived]"));
+    // The resolved config is itself a valid config.
+    let again = crumple::config::Config::from_toml(resolved.split("\n# Derived quantities").next().unwrap());
+    assert!(again.is_ok(), "{:?}", again.err());
+    read_back(&d, nodes);
+    let _ = std::fs::remove_dir_all(d);
+}

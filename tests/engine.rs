@@ -1,0 +1,112 @@
+//! End-to-end properties of the engine: the energy books balance over a
+//! crumpling run, and results are bit-identical for any thread count.
+
+use crumple::config::Config;
+use crumple::run::{RunOptions, run};
+use std::path::PathBuf;
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("crumple-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// An ~8000-node square sheet crumpled fast (0.009 h per step) to Φ = 0.3,
+/// so that contacts, list rebuilds and every parallel loop (more than one
+/// chunk per colour) are exercised.
+fn fast_crumple() -> Config {
+    let text = r#"
+[material]
+youngs_modulus = 1e9
+thickness = 1e-4
+density = 1000.0
+[sheet]
+shape = "square"
+side = 9.4e-3
+nodes_across = 95
+seed = 3
+[contacts]
+kind = "spheres"
+[confinement]
+kind = "sphere"
+shrink_speed = 40.0
+stop_volume_fraction = 0.3
+[integrator]
+damping = 1e5
+[output]
+snapshot_interval = 2000
+"#;
+    Config::from_toml(text).unwrap()
+}
+
+fn run_with_threads(cfg: &Config, threads: usize, dir: &PathBuf) -> crumple::run::Summary {
+    let d = cfg.derive().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        run(
+            cfg,
+            &d,
+            dir,
+            &RunOptions {
+                quiet: true,
+                overwrite: true,
+            },
+        )
+    })
+    .unwrap()
+}
+
+#[test]
+fn crumpling_energy_balances_and_is_thread_count_independent() {
+    let cfg = fast_crumple();
+    let d = cfg.derive().unwrap();
+    assert!(d.nodes > 8000, "{} nodes", d.nodes);
+    let (d1, d2) = (tmpdir("t1"), tmpdir("t2"));
+    let s1 = run_with_threads(&cfg, 1, &d1);
+    let s2 = run_with_threads(&cfg, 2, &d2);
+    // The run really crumpled the sheet with self-contacts.
+    assert!(s1.volume_fraction >= 0.3 - 1e-3, "Φ = {}", s1.volume_fraction);
+    assert!(s1.contacts > 100, "only {} contacts", s1.contacts);
+    assert!(s1.rebuilds > 10);
+    // Energy books: W = ΔE + D within 1% of W.
+    eprintln!(
+        "work {:.4e} J, dissipated {:.4e} J, relative balance error {:.3e}",
+        s1.work, s1.dissipated, s1.relative_balance_error
+    );
+    assert!(s1.work > 0.0);
+    assert!(
+        s1.relative_balance_error.abs() < 0.01,
+        "balance error {}",
+        s1.relative_balance_error
+    );
+    // Determinism: identical files, bit for bit.
+    let ts1 = std::fs::read(d1.join("timeseries.csv")).unwrap();
+    let ts2 = std::fs::read(d2.join("timeseries.csv")).unwrap();
+    assert!(ts1.len() > 1000);
+    assert!(ts1 == ts2, "time series differ between 1 and 2 threads");
+    let mut snaps = 0;
+    for e in std::fs::read_dir(d1.join("snapshots")).unwrap() {
+        let p = e.unwrap().path();
+        let other = d2.join("snapshots").join(p.file_name().unwrap());
+        assert!(
+            std::fs::read(&p).unwrap() == std::fs::read(&other).unwrap(),
+            "{} differs",
+            p.display()
+        );
+        snaps += 1;
+    }
+    assert!(snaps >= 3);
+    // A different seed gives a different trajectory.
+    let mut cfg3 = cfg.clone();
+    cfg3.sheet.seed = 4;
+    cfg3.run.max_steps = Some(2000);
+    let mut cfg1 = cfg.clone();
+    cfg1.run.max_steps = Some(2000);
+    let (d3, d4) = (tmpdir("t3"), tmpdir("t4"));
+    run_with_threads(&cfg3, 2, &d3);
+    run_with_threads(&cfg1, 2, &d4);
+    assert!(std::fs::read(d3.join("timeseries.csv")).unwrap() != std::fs::read(d4.join("timeseries.csv")).unwrap());
+    for d in [d1, d2, d3, d4] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
