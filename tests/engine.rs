@@ -39,7 +39,7 @@ snapshot_interval = 2000
     Config::from_toml(text).unwrap()
 }
 
-fn run_with_threads(cfg: &Config, threads: usize, dir: &PathBuf) -> crumple::run::Summary {
+fn run_with_threads(cfg: &Config, threads: usize, dir: &std::path::Path) -> crumple::run::Summary {
     let d = cfg.derive().unwrap();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
@@ -64,6 +64,7 @@ fn crumpling_energy_balances_and_is_thread_count_independent() {
     let (d1, d2) = (tmpdir("t1"), tmpdir("t2"));
     let s1 = run_with_threads(&cfg, 1, &d1);
     let s2 = run_with_threads(&cfg, 2, &d2);
+    assert_eq!(s1.steps, s2.steps);
     // The run really crumpled the sheet with self-contacts.
     assert!(s1.volume_fraction >= 0.3 - 1e-3, "Φ = {}", s1.volume_fraction);
     assert!(s1.contacts > 100, "only {} contacts", s1.contacts);
