@@ -72,11 +72,11 @@ fn crumpled_positions(nodes: usize, quiet: bool) -> Vec<DVec3> {
             return pos;
         }
     }
-    // Shrink at 90% of the largest allowed speed.
+    // Shrink at 40% of the largest allowed speed (faster ones outrun large sheets).
     let probe = square_config(nodes, true, Some(1.0), Some(0.3))
         .derive()
         .expect("bench config");
-    let speed = 0.9 * crate::config::MAX_SHRINK_PER_STEP * 1e-4 / probe.time_step;
+    let speed = 0.4 * crate::config::MAX_SHRINK_PER_STEP * 1e-4 / probe.time_step;
     let cfg = square_config(nodes, true, Some(speed), Some(0.3));
     let d = cfg.derive().expect("bench config");
     if !quiet {

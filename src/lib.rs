@@ -12,6 +12,7 @@
 //! Parallel loops go through [`par`], which makes every result independent
 //! of the number of threads.
 
+pub mod analysis;
 pub mod bench;
 pub mod config;
 pub mod confinement;
@@ -24,6 +25,7 @@ pub mod par;
 pub mod run;
 pub mod setup;
 pub mod sim;
+pub mod theory;
 pub mod topology;
 
 /// Version string recorded in every run folder.

@@ -38,6 +38,9 @@ enum Cmd {
     },
     /// Print the embedded default config (a documented example).
     DefaultConfig,
+    /// Print the theory baselines (elastic loop, fold, puckered cylinder,
+    /// d-cone, bilateral confinement) beside the published values.
+    Theory,
     /// Measure node-steps per second (see README, Performance).
     Bench {
         /// Sheet sizes in nodes (about), comma separated.
@@ -92,6 +95,10 @@ fn dispatch(cmd: Cmd) -> ExitCode {
     match cmd {
         Cmd::DefaultConfig => {
             print!("{DEFAULT_CONFIG}");
+            ExitCode::SUCCESS
+        }
+        Cmd::Theory => {
+            print!("{}", crumple::theory::all_tables());
             ExitCode::SUCCESS
         }
         Cmd::Check { config } => {

@@ -3,7 +3,6 @@
 //! observers see the state at the end of the step, then stop conditions.
 
 use crate::config::{Config, Derived};
-use crate::forces::EnergyKind;
 use crate::output::{self, fmt_f64, vtk};
 use crate::sim::Simulation;
 use glam::DVec3;
@@ -168,11 +167,7 @@ impl Observer {
         let mut stretch = vec![0.0; n];
         let mut bend = vec![0.0; n];
         for t in &s.elastic {
-            match t.kind() {
-                EnergyKind::Stretching => t.node_energies(&s.x, &mut stretch),
-                EnergyKind::Bending => t.node_energies(&s.x, &mut bend),
-                _ => {}
-            }
+            t.node_energies_split(&s.x, &mut stretch, &mut bend);
         }
         stretch.iter_mut().for_each(|e| *e /= node_area);
         bend.iter_mut().for_each(|e| *e /= node_area);

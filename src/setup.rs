@@ -5,8 +5,7 @@ use crate::confinement::SphereShell;
 use crate::contact::ContactModel;
 use crate::contact::spheres::NodeSpheres;
 use crate::forces::ForceTerm;
-use crate::forces::hinges::Hinges;
-use crate::forces::springs::Springs;
+use crate::forces::seung::SeungSheet;
 use crate::lattice;
 use crate::sim::Simulation;
 use crate::topology::Topology;
@@ -19,10 +18,12 @@ pub fn build(cfg: &Config, d: &Derived) -> Simulation {
     let x0 = mesh.reference.clone();
     let mut x = x0.clone();
     lattice::perturb_heights(&mut x, d.perturbation, cfg.sheet.seed);
-    let elastic: Vec<Box<dyn ForceTerm>> = vec![
-        Box::new(Springs::new(&topo, &x0, d.spring_constant)),
-        Box::new(Hinges::new(&topo, d.hinge_constant)),
-    ];
+    let elastic: Vec<Box<dyn ForceTerm>> = vec![Box::new(SeungSheet::new(
+        &topo,
+        &x0,
+        d.spring_constant,
+        d.hinge_constant,
+    ))];
     let contact: Option<Box<dyn ContactModel>> = match cfg.contacts.kind.as_str() {
         "spheres" => Some(Box::new(NodeSpheres::new(
             &topo,

@@ -147,18 +147,19 @@ impl Simulation {
 
     /// Zero and recompute all forces at the current positions.
     pub fn compute_forces(&mut self) {
+        self.f.iter_mut().for_each(|v| *v = DVec3::ZERO);
+        self.accumulate_forces();
+    }
+
+    /// Add all forces at the current positions into `f` (already zeroed).
+    fn accumulate_forces(&mut self) {
         let x = &self.x;
         let f = &mut self.f;
-        let fp = SharedMut::new(f);
-        par::chunked_for(f.len(), |r| {
-            for i in r {
-                // SAFETY: disjoint chunks.
-                unsafe { *fp.get(i) = DVec3::ZERO };
-            }
-        });
         let mut en = Energies::default();
         for t in &mut self.elastic {
-            en.add(t.kind(), t.add_forces(x, f));
+            let e = t.add_forces_split(x, f);
+            en.stretching += e.stretching;
+            en.bending += e.bending;
         }
         if let Some(c) = &mut self.contact {
             c.update(x);
@@ -179,9 +180,14 @@ impl Simulation {
         let inv_m = 1.0 / self.mass;
         let decay = (-0.5 * self.damping * dt).exp();
         let half_m = 0.5 * self.mass;
-        let (x, v, f) = (SharedMut::new(&mut self.x), SharedMut::new(&mut self.v), &self.f);
-        let n = f.len();
-        // O(Δt/2) B(Δt/2) A(Δt): [dissipated energy, max squared displacement]
+        let n = self.f.len();
+        let (x, v, f) = (
+            SharedMut::new(&mut self.x),
+            SharedMut::new(&mut self.v),
+            SharedMut::new(&mut self.f),
+        );
+        // O(Δt/2) B(Δt/2) A(Δt), and zero the forces for the next
+        // evaluation: [dissipated energy, max squared displacement]
         let [diss, max_d2] = par::chunked_reduce(
             n,
             &mut self.scratch,
@@ -191,11 +197,12 @@ impl Simulation {
                 let (mut d, mut m) = (0.0, 0.0f64);
                 for i in r {
                     // SAFETY: node i belongs to this chunk only.
-                    let (xi, vi) = unsafe { (x.get(i), v.get(i)) };
+                    let (xi, vi, fi) = unsafe { (x.get(i), v.get(i), f.get(i)) };
                     let v2 = vi.length_squared();
                     let mut vv = *vi * decay;
                     d += v2 - vv.length_squared();
-                    vv += f[i] * (inv_m * hdt);
+                    vv += *fi * (inv_m * hdt);
+                    *fi = DVec3::ZERO;
                     let dx = vv * dt;
                     m = m.max(dx.length_squared());
                     *xi += dx;
@@ -214,6 +221,7 @@ impl Simulation {
             });
         }
         if moved > 0.1 * self.thickness {
+            self.compute_forces();
             let node = (0..n)
                 .max_by(|&a, &b| self.v[a].length_squared().total_cmp(&self.v[b].length_squared()))
                 .unwrap_or(0);
@@ -227,7 +235,7 @@ impl Simulation {
         if let Some(c) = &mut self.confinement {
             c.advance(dt);
         }
-        self.compute_forces();
+        self.accumulate_forces();
         // B(Δt/2) O(Δt/2)
         let (v, f) = (SharedMut::new(&mut self.v), &self.f);
         let diss = par::chunked_sum(n, &mut self.scratch1, |r| {

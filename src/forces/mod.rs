@@ -3,6 +3,7 @@
 //! on time (confinement) get the time through their own protocol state.
 
 pub mod hinges;
+pub mod seung;
 pub mod springs;
 
 use glam::DVec3;
@@ -31,6 +32,37 @@ pub trait ForceTerm: Send + Sync {
     /// Attribute the energy to nodes (cold path, for snapshots and maps):
     /// adds each node's share into `out` (J). The shares sum to `energy`.
     fn node_energies(&self, x: &[DVec3], out: &mut [f64]);
+
+    /// Like `add_forces`, with the energy split into stretching and
+    /// bending (terms of a single kind put all of it in their own column).
+    fn add_forces_split(&mut self, x: &[DVec3], f: &mut [DVec3]) -> SplitEnergy {
+        let e = self.add_forces(x, f);
+        match self.kind() {
+            EnergyKind::Stretching => SplitEnergy {
+                stretching: e,
+                bending: 0.0,
+            },
+            _ => SplitEnergy {
+                stretching: 0.0,
+                bending: e,
+            },
+        }
+    }
+
+    /// Per-node energies split into stretching and bending (J per node).
+    fn node_energies_split(&self, x: &[DVec3], stretching: &mut [f64], bending: &mut [f64]) {
+        match self.kind() {
+            EnergyKind::Stretching => self.node_energies(x, stretching),
+            _ => self.node_energies(x, bending),
+        }
+    }
+}
+
+/// Elastic energy of a term split into in-plane and out-of-plane parts (J).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SplitEnergy {
+    pub stretching: f64,
+    pub bending: f64,
 }
 
 #[cfg(test)]

@@ -1,0 +1,250 @@
+//! The Seung–Nelson sheet as one fused force term: springs on every edge
+//! and hinges on every interior edge, computed in a single colour-ordered
+//! pass over the hinges (each hinge owns the spring of its shared edge),
+//! with the unit triangle normals computed once per triangle rather than
+//! twice per hinge. Boundary edges (no hinge) are a small second pass.
+//!
+//! Energies and forces are identical, up to rounding, to [`Springs`] plus
+//! [`Hinges`]; those simpler terms are the reference the tests compare to.
+//!
+//! [`Springs`]: super::springs::Springs
+//! [`Hinges`]: super::hinges::Hinges
+
+use super::hinges::Hinges;
+use super::springs::Springs;
+use super::{EnergyKind, ForceTerm, SplitEnergy};
+use crate::par::{self, SharedMut};
+use crate::topology::{Coloring, Topology};
+use glam::DVec3;
+use std::collections::HashMap;
+
+pub struct SeungSheet {
+    triangles: Vec<[u32; 3]>,
+    /// Unit normal and 1/|N| per triangle, refreshed every evaluation.
+    normals: Vec<DVec3>,
+    inv_area2: Vec<f64>,
+    /// Hinge nodes, its two triangles, and the rest length of its edge.
+    hinges: Vec<[u32; 4]>,
+    hinge_tris: Vec<[u32; 2]>,
+    hinge_rest: Vec<f64>,
+    colors: Coloring,
+    boundary: Vec<[u32; 2]>,
+    boundary_rest: Vec<f64>,
+    pub k: f64,
+    pub k_hinge: f64,
+    springs: Springs,
+    bends: Hinges,
+    scratch: Vec<[f64; 2]>,
+}
+
+impl SeungSheet {
+    pub fn new(topo: &Topology, x0: &[DVec3], k: f64, k_hinge: f64) -> Self {
+        let mut tri_of: HashMap<(u32, u32), u32> = HashMap::with_capacity(3 * topo.triangles.len());
+        for (t, tri) in topo.triangles.iter().enumerate() {
+            for c in 0..3 {
+                tri_of.insert((tri[c], tri[(c + 1) % 3]), t as u32);
+            }
+        }
+        let hinge_tris = topo
+            .hinges
+            .iter()
+            .map(|h| [tri_of[&(h[0], h[1])], tri_of[&(h[1], h[0])]])
+            .collect();
+        let rest = |i: u32, j: u32| (x0[j as usize] - x0[i as usize]).length();
+        let hinge_rest = topo.hinges.iter().map(|h| rest(h[0], h[1])).collect();
+        let interior: std::collections::HashSet<(u32, u32)> =
+            topo.hinges.iter().map(|h| (h[0].min(h[1]), h[0].max(h[1]))).collect();
+        let mut boundary: Vec<[u32; 2]> = topo
+            .edges
+            .iter()
+            .copied()
+            .filter(|e| !interior.contains(&(e[0], e[1])))
+            .collect();
+        boundary.sort_unstable();
+        let boundary_rest = boundary.iter().map(|e| rest(e[0], e[1])).collect();
+        let max_color = (0..topo.hinge_colors.colors())
+            .map(|c| topo.hinge_colors.range(c).len())
+            .max()
+            .unwrap_or(0);
+        let nt = topo.triangles.len();
+        SeungSheet {
+            triangles: topo.triangles.clone(),
+            normals: vec![DVec3::ZERO; nt],
+            inv_area2: vec![0.0; nt],
+            hinges: topo.hinges.clone(),
+            hinge_tris,
+            hinge_rest,
+            colors: topo.hinge_colors.clone(),
+            boundary,
+            boundary_rest,
+            k,
+            k_hinge,
+            springs: Springs::new(topo, x0, k),
+            bends: Hinges::new(topo, k_hinge),
+            scratch: vec![[0.0; 2]; par::chunks_for(max_color.max(nt))],
+        }
+    }
+
+    fn triangle_pass(&mut self, x: &[DVec3]) {
+        let (tris, np, ip) = (
+            &self.triangles,
+            SharedMut::new(&mut self.normals),
+            SharedMut::new(&mut self.inv_area2),
+        );
+        par::chunked_for(tris.len(), |r| {
+            for t in r {
+                let [a, b, c] = tris[t].map(|i| x[i as usize]);
+                let n = (b - a).cross(c - a);
+                let il = 1.0 / n.length();
+                // SAFETY: triangle t is written by its own chunk only.
+                unsafe {
+                    *np.get(t) = n * il;
+                    *ip.get(t) = il;
+                }
+            }
+        });
+    }
+}
+
+impl ForceTerm for SeungSheet {
+    fn name(&self) -> &'static str {
+        "seung_sheet"
+    }
+    /// Mixed term; use [`ForceTerm::add_forces_split`] for the split.
+    fn kind(&self) -> EnergyKind {
+        EnergyKind::Bending
+    }
+
+    fn add_forces(&mut self, x: &[DVec3], f: &mut [DVec3]) -> f64 {
+        let e = self.add_forces_split(x, f);
+        e.stretching + e.bending
+    }
+
+    fn add_forces_split(&mut self, x: &[DVec3], f: &mut [DVec3]) -> SplitEnergy {
+        self.triangle_pass(x);
+        let fp = SharedMut::new(f);
+        let (k, kh) = (self.k, self.k_hinge);
+        let (nrm, ia2) = (&self.normals, &self.inv_area2);
+        let mut scratch = std::mem::take(&mut self.scratch);
+        let (mut es, mut eb) = (0.0, 0.0);
+        for c in 0..self.colors.colors() {
+            let r = self.colors.range(c);
+            let (hs, ts, rl) = (
+                &self.hinges[r.clone()],
+                &self.hinge_tris[r.clone()],
+                &self.hinge_rest[r],
+            );
+            let [s, b] = par::chunked_reduce(
+                hs.len(),
+                &mut scratch,
+                [0.0, 0.0],
+                |a, b| [a[0] + b[0], a[1] + b[1]],
+                |range| {
+                    let (mut es, mut eb) = (0.0, 0.0);
+                    for h in range {
+                        let [i1, i2, i3, i4] = hs[h].map(|i| i as usize);
+                        let [ta, tb] = ts[h].map(|t| t as usize);
+                        let (x1, x2) = (x[i1], x[i2]);
+                        let e = x2 - x1;
+                        let w = x[i3] - x1;
+                        let q = x[i4] - x2;
+                        let (na, nb) = (nrm[ta], nrm[tb]);
+                        let cth = na.dot(nb);
+                        let ga = (nb - na * cth) * (ia2[ta] * kh);
+                        let gb = (na - nb * cth) * (ia2[tb] * kh);
+                        let d2a = w.cross(ga);
+                        let d3 = ga.cross(e);
+                        let d1b = q.cross(gb);
+                        let d4 = e.cross(gb);
+                        // Spring of the shared edge.
+                        let len = e.length();
+                        let st = len - rl[h];
+                        let fs = e * (k * st / len);
+                        // SAFETY: within one colour no two hinges share a node.
+                        unsafe {
+                            *fp.get(i1) += d1b - d2a - d3 + fs;
+                            *fp.get(i2) += d2a - d1b - d4 - fs;
+                            *fp.get(i3) += d3;
+                            *fp.get(i4) += d4;
+                        }
+                        es += st * st;
+                        eb += 1.0 - cth;
+                    }
+                    [0.5 * k * es, kh * eb]
+                },
+            );
+            es += s;
+            eb += b;
+        }
+        self.scratch = scratch;
+        // Boundary springs: few, sequential.
+        for (&[i, j], &l) in self.boundary.iter().zip(&self.boundary_rest) {
+            let d = x[j as usize] - x[i as usize];
+            let len = d.length();
+            let st = len - l;
+            let fv = d * (k * st / len);
+            f[i as usize] += fv;
+            f[j as usize] -= fv;
+            es += 0.5 * k * st * st;
+        }
+        SplitEnergy {
+            stretching: es,
+            bending: eb,
+        }
+    }
+
+    fn energy(&self, x: &[DVec3]) -> f64 {
+        self.springs.energy(x) + self.bends.energy(x)
+    }
+
+    fn node_energies(&self, x: &[DVec3], out: &mut [f64]) {
+        self.springs.node_energies(x, out);
+        self.bends.node_energies(x, out);
+    }
+
+    fn node_energies_split(&self, x: &[DVec3], stretching: &mut [f64], bending: &mut [f64]) {
+        self.springs.node_energies(x, stretching);
+        self.bends.node_energies(x, bending);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::forces::fd;
+    use crate::lattice::{Shape, generate, keyed_uniform};
+
+    fn rough_sheet() -> (Topology, Vec<DVec3>, Vec<DVec3>) {
+        let m = generate(Shape::Disk { diameter: 2.0 }, 0.1, 0.1);
+        let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
+        let mut x = m.reference.clone();
+        for (i, p) in x.iter_mut().enumerate() {
+            let i = i as u64;
+            p.z += 0.04 * keyed_uniform(9, 0, i) + 0.3 * (p.x * p.y);
+            p.x += 0.01 * keyed_uniform(9, 1, i);
+            p.y += 0.01 * keyed_uniform(9, 2, i);
+        }
+        (topo, m.reference, x)
+    }
+
+    #[test]
+    fn fused_term_equals_springs_plus_hinges_and_is_the_gradient() {
+        let (topo, x0, x) = rough_sheet();
+        let mut fused = SeungSheet::new(&topo, &x0, 3.0, 0.4);
+        let mut s = Springs::new(&topo, &x0, 3.0);
+        let mut h = Hinges::new(&topo, 0.4);
+        let mut f1 = vec![DVec3::ZERO; x.len()];
+        let mut f2 = vec![DVec3::ZERO; x.len()];
+        let e = fused.add_forces_split(&x, &mut f1);
+        let es = s.add_forces(&x, &mut f2);
+        let eb = h.add_forces(&x, &mut f2);
+        assert!((e.stretching - es).abs() < 1e-12 * es && (e.bending - eb).abs() < 1e-12 * eb);
+        let fmax = f2.iter().map(|v| v.length()).fold(0.0, f64::max);
+        for (a, b) in f1.iter().zip(&f2) {
+            assert!((*a - *b).length() < 1e-12 * fmax);
+        }
+        let nodes: Vec<usize> = (0..x.len()).step_by(2).collect();
+        let err = fd::max_rel_error(&mut fused, &x, &nodes, 1e-6);
+        assert!(err < 1e-6, "relative error {err}");
+    }
+}
