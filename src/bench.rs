@@ -26,6 +26,8 @@ pub struct BenchRow {
     pub ns_per_node_step: f64,
     pub bytes_per_node: f64,
     pub contacts_per_node: f64,
+    /// Contact-list rebuilds per 1000 steps during the timing.
+    pub rebuilds_per_1000_steps: f64,
 }
 
 /// A square sheet config of about `nodes` nodes, h = a.
@@ -52,7 +54,7 @@ pub fn square_config(nodes: usize, contacts: bool, shrink: Option<f64>, stop_phi
 }
 
 fn cache_path(nodes: usize) -> PathBuf {
-    PathBuf::from("target/bench-cache").join(format!("crumpled_{nodes}_v1.bin"))
+    PathBuf::from("target/bench-cache").join(format!("crumpled_{nodes}_v2.bin"))
 }
 
 /// Positions of a sheet crumpled to Φ ≈ 0.3, from the cache or made now.
@@ -138,10 +140,13 @@ fn time_case(sim: &mut Simulation, threads: usize, repeats: usize) -> (u64, Vec<
     })
 }
 
-pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize) -> Vec<BenchRow> {
+pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases: &[String]) -> Vec<BenchRow> {
     let mut rows = Vec::new();
     for &nodes in sizes {
         for case in ["bonded", "contacts"] {
+            if !cases.iter().any(|c| c == case) {
+                continue;
+            }
             let contacts = case == "contacts";
             let cfg = square_config(nodes, contacts, contacts.then_some(0.0), None);
             // A shell that does not move keeps the crumpled state confined.
@@ -171,7 +176,9 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize) -> Vec
                     }
                     sim.compute_forces();
                 }
+                let rebuilds0 = sim.contact_stats().rebuilds;
                 let (steps, mut rates) = time_case(&mut sim, t, repeats);
+                let rebuilds = sim.contact_stats().rebuilds - rebuilds0;
                 let med = median(&mut rates);
                 let cs = sim.contact_stats();
                 rows.push(BenchRow {
@@ -185,6 +192,8 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize) -> Vec
                     ns_per_node_step: 1e9 / med,
                     bytes_per_node: sim.memory_bytes() as f64 / sim.nodes() as f64,
                     contacts_per_node: 2.0 * cs.contacts as f64 / sim.nodes() as f64,
+                    rebuilds_per_1000_steps: 1000.0 * rebuilds as f64
+                        / (steps as f64 * repeats as f64 + steps.min(50) as f64),
                 });
                 eprintln!("{}", format_row(rows.last().unwrap()));
             }
@@ -195,7 +204,7 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize) -> Vec
 
 fn format_row(r: &BenchRow) -> String {
     format!(
-        "| {:>7} | {:<8} | {:>7} | {:>9.3e} | {:>9.3e} – {:>9.3e} | {:>8.1} | {:>6.0} | {:>8.2} |",
+        "| {:>7} | {:<8} | {:>7} | {:>9.3e} | {:>9.3e} – {:>9.3e} | {:>8.1} | {:>6.0} | {:>8.2} | {:>8.1} |",
         r.nodes,
         r.case,
         r.threads,
@@ -204,14 +213,15 @@ fn format_row(r: &BenchRow) -> String {
         r.max_node_steps_per_s,
         r.ns_per_node_step,
         r.bytes_per_node,
-        r.contacts_per_node
+        r.contacts_per_node,
+        r.rebuilds_per_1000_steps
     )
 }
 
 pub fn format_table(rows: &[BenchRow]) -> String {
     let mut s = String::from(
-        "| nodes   | case     | threads | median node-steps/s | range (min – max)     | ns/node-step | B/node | contacts/node |\n\
-         |---------|----------|---------|-----------|-------------------------|----------|--------|----------|\n",
+        "| nodes   | case     | threads | median node-steps/s | range (min – max)     | ns/node-step | B/node | contacts/node | rebuilds/1000 steps |\n\
+         |---------|----------|---------|-----------|-------------------------|----------|--------|----------|----------|\n",
     );
     for r in rows {
         s.push_str(&format_row(r));

@@ -137,7 +137,7 @@ pub struct Contacts {
     /// Contact stiffness k_c (N/m); default Y·h.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stiffness: Option<f64>,
-    /// Skin of the candidate lists (m); default 0.3 a.
+    /// Skin of the candidate lists (m); default 0.5 a.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub skin: Option<f64>,
 }
@@ -221,6 +221,9 @@ pub struct Output {
     /// Write VTK snapshots at all.
     #[serde(default = "yes")]
     pub snapshots: bool,
+    /// Steps between checkpoints; default: the snapshot interval.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint_interval: Option<u64>,
 }
 fn yes() -> bool {
     true
@@ -487,18 +490,40 @@ impl Config {
                 "at most 2·10⁸ nodes",
             ));
         }
-        let mesh = crate::lattice::generate(shape.shape(), a, s.orientation.to_radians());
-        if mesh.triangles.is_empty() {
-            return Err(invalid(
-                "sheet.nodes_across",
-                "",
-                "the sheet has no triangles at this resolution",
+        // Build the mesh to count exactly, unless it is very large (then
+        // estimate from the area: N ≈ A / (√3a²/2), 2N triangles, 3N edges).
+        let (nodes, ntri, nedges, nhinges, area, enclosing_r) = if est_nodes <= 4e6 {
+            let mesh = crate::lattice::generate(shape.shape(), a, s.orientation.to_radians());
+            if mesh.triangles.is_empty() {
+                return Err(invalid(
+                    "sheet.nodes_across",
+                    "",
+                    "the sheet has no triangles at this resolution",
+                ));
+            }
+            let topo = crate::topology::Topology::build(mesh.node_count(), &mesh.triangles)
+                .map_err(|e| invalid("sheet", "", e.to_string()))?;
+            let r = mesh.reference.iter().map(|p| p.length()).fold(0.0, f64::max);
+            (
+                mesh.node_count(),
+                mesh.triangles.len(),
+                topo.edges.len(),
+                topo.hinges.len(),
+                mesh.area(),
+                r,
+            )
+        } else {
+            warnings.push(format!(
+                "{est_nodes:.3e} nodes: node, edge and triangle counts are estimates"
             ));
-        }
-        let topo = crate::topology::Topology::build(mesh.node_count(), &mesh.triangles)
-            .map_err(|e| invalid("sheet", "", e.to_string()))?;
-        let nodes = mesh.node_count();
-        let area = mesh.area();
+            let n = est_nodes as usize;
+            let r = match shape {
+                ShapeOut::Rectangle { width, height } => 0.5 * width.hypot(height),
+                ShapeOut::Hexagon { diagonal } => 0.5 * diagonal,
+                ShapeOut::Disk { diameter } => 0.5 * diameter,
+            };
+            (n, 2 * n, 3 * n, 3 * n, shape.shape().area(), r)
+        };
         // Model constants.
         if self.model.kind != "seung" {
             return Err(invalid(
@@ -526,7 +551,7 @@ impl Config {
         let (kc, skin) = match self.contacts.kind.as_str() {
             "spheres" => {
                 let kc = opt_positive("contacts.stiffness", self.contacts.stiffness)?.unwrap_or(y * h);
-                let skin = opt_positive("contacts.skin", self.contacts.skin)?.unwrap_or(0.3 * a);
+                let skin = opt_positive("contacts.skin", self.contacts.skin)?.unwrap_or(0.5 * a);
                 if skin > 5.0 * a {
                     return Err(invalid(
                         "contacts.skin",
@@ -562,7 +587,7 @@ impl Config {
         };
         // Confinement.
         let c = &self.confinement;
-        let enclosing = mesh.reference.iter().map(|p| p.length()).fold(0.0, f64::max) + perturbation + 0.5 * h;
+        let enclosing = enclosing_r + perturbation + 0.5 * h;
         let (kw, r0, speed) = match c.kind.as_str() {
             "sphere" => {
                 let kw = opt_positive("confinement.stiffness", c.stiffness)?.unwrap_or(y * h);
@@ -709,6 +734,9 @@ impl Config {
             Some(n) => n,
             None => (steps / 20).max(1),
         };
+        if self.output.checkpoint_interval == Some(0) {
+            return Err(invalid("output.checkpoint_interval", 0, "must be ≥ 1 step"));
+        }
         let snapshots_planned = if self.output.snapshots { steps / snap + 2 } else { 0 };
         // Memory: state + topology + contact lists (about 12 candidates per node when crumpled).
         let per_node = 4 * 24 + 3 * 16 + 3 * 32 + 6 * 4 + if kc > 0.0 { 24 + 8 + 12 * 4 + 40 } else { 0 };
@@ -718,9 +746,9 @@ impl Config {
             shape,
             lattice_constant: a,
             nodes,
-            edges: topo.edges.len(),
-            triangles: mesh.triangles.len(),
-            hinges: topo.hinges.len(),
+            edges: nedges,
+            triangles: ntri,
+            hinges: nhinges,
             sheet_area: area,
             spring_constant: k,
             hinge_constant: kh,

@@ -37,6 +37,12 @@ pub trait Confinement: ForceTerm {
     /// Re-centre a spherical confinement and set its radius (benchmarks and
     /// tests that start from a prepared state). No-op for other shapes.
     fn reset_sphere(&mut self, _center: DVec3, _radius: f64) {}
+    /// Change the protocol's speed (m/s); used to hold a state.
+    fn set_speed(&mut self, _speed: f64) {}
+    /// Protocol state for checkpoints (after a force evaluation).
+    fn save_state(&self) -> Vec<f64>;
+    /// Restore the protocol state; the next force evaluation books no work.
+    fn restore_state(&mut self, s: &[f64]) -> Result<(), String>;
 }
 
 /// A spherical shell of radius R(t) = R0 − v t (never below `r_min`)
@@ -171,6 +177,22 @@ impl Confinement for SphereShell {
     }
     fn escape_depth(&self, x: &[DVec3]) -> f64 {
         self.max_penetration(x)
+    }
+    fn set_speed(&mut self, speed: f64) {
+        self.speed = speed;
+    }
+    fn save_state(&self) -> Vec<f64> {
+        vec![self.center.x, self.center.y, self.center.z, self.radius, self.speed]
+    }
+    fn restore_state(&mut self, s: &[f64]) -> Result<(), String> {
+        let [cx, cy, cz, r, v] = s
+            .try_into()
+            .map_err(|_| format!("sphere state has {} values, expected 5", s.len()))?;
+        self.center = DVec3::new(cx, cy, cz);
+        self.radius = r;
+        self.prev_radius = r;
+        self.speed = v;
+        Ok(())
     }
     fn reset_sphere(&mut self, center: DVec3, radius: f64) {
         self.center = center;

@@ -14,6 +14,7 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod checkpoint;
 pub mod config;
 pub mod confinement;
 pub mod contact;

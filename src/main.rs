@@ -30,6 +30,21 @@ enum Cmd {
         /// No progress output.
         #[arg(short, long)]
         quiet: bool,
+        /// Stop cleanly after this step (checkpoint written, as if interrupted).
+        #[arg(long)]
+        stop_at_step: Option<u64>,
+    },
+    /// Continue a stopped run from its checkpoint (bit-identical to an
+    /// uninterrupted run, whatever the thread count).
+    Resume {
+        /// The run folder.
+        dir: PathBuf,
+        /// No progress output.
+        #[arg(short, long)]
+        quiet: bool,
+        /// Stop cleanly after this step (checkpoint written, as if interrupted).
+        #[arg(long)]
+        stop_at_step: Option<u64>,
     },
     /// Validate a config and print the derived quantities; runs nothing.
     Check {
@@ -52,6 +67,9 @@ enum Cmd {
         /// Timed repetitions per case (the median is reported).
         #[arg(long, default_value_t = 5)]
         repeats: usize,
+        /// Cases to measure: bonded, contacts (comma separated).
+        #[arg(long, value_delimiter = ',', default_value = "bonded,contacts")]
+        cases: Vec<String>,
         /// Write the table as JSON to this file too.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -80,6 +98,8 @@ fn main() -> ExitCode {
         Some(t) => t,
         None => std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
     };
+    // SIGINT/SIGTERM: finish the step, checkpoint, flush, exit 130.
+    let _ = ctrlc::set_handler(crumple::run::request_stop);
     let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
         Ok(p) => p,
         Err(e) => {
@@ -119,6 +139,7 @@ fn dispatch(cmd: Cmd) -> ExitCode {
             out,
             overwrite,
             quiet,
+            stop_at_step,
         } => {
             let cfg = match load(&config) {
                 Ok(c) => c,
@@ -131,6 +152,17 @@ fn dispatch(cmd: Cmd) -> ExitCode {
             for w in &d.warnings {
                 eprintln!("warning: {w}");
             }
+            let need = crumple::run::planned_output_bytes(&cfg, &d);
+            if let Some(free) = crumple::run::available_bytes(&out)
+                && free < need
+            {
+                eprintln!(
+                    "warning: the planned outputs need about {:.1} MiB but only {:.1} MiB are free at {}",
+                    need as f64 / 1048576.0,
+                    free as f64 / 1048576.0,
+                    out.display()
+                );
+            }
             if !quiet {
                 eprintln!(
                     "crumple {}: {} nodes, {} steps of {:.3e} s, into {}",
@@ -141,58 +173,96 @@ fn dispatch(cmd: Cmd) -> ExitCode {
                     out.display()
                 );
             }
-            let opts = crumple::run::RunOptions { quiet, overwrite };
-            let result = crumple::run::run(&cfg, &d, &out, &opts);
-            match result {
-                Ok(s) => {
-                    if !quiet {
-                        eprintln!(
-                            "{} after {} steps: R/R0 = {:.3}, Φ = {:.3}, E = {:.4e} J, balance error {:.2e}, {:.3e} node-steps/s on {} threads",
-                            s.status,
-                            s.steps,
-                            s.radius_ratio,
-                            s.volume_fraction,
-                            s.energies.stretching + s.energies.bending,
-                            s.relative_balance_error,
-                            s.node_steps_per_s,
-                            s.threads
-                        );
-                    }
-                    ExitCode::SUCCESS
-                }
-                Err(crumple::run::RunError::Exists(p)) => {
-                    eprintln!(
-                        "error: output folder {} already exists and is not empty; use --overwrite to replace it, or choose another with -o",
-                        p.display()
-                    );
-                    ExitCode::from(EXIT_INPUT)
-                }
-                Err(e @ crumple::run::RunError::BlowUp(_)) => {
-                    eprintln!("error: {e}");
-                    eprintln!(
-                        "the time series and summary.json in {} hold the state up to the failure",
-                        out.display()
-                    );
-                    ExitCode::from(EXIT_BLOWUP)
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::FAILURE
-                }
-            }
+            let opts = crumple::run::RunOptions {
+                quiet,
+                overwrite,
+                stop_at_step,
+            };
+            report(crumple::run::run(&cfg, &d, &out, &opts), &out, quiet)
+        }
+        Cmd::Resume {
+            dir,
+            quiet,
+            stop_at_step,
+        } => {
+            let opts = crumple::run::RunOptions {
+                quiet,
+                overwrite: false,
+                stop_at_step,
+            };
+            report(crumple::run::resume(&dir, &opts), &dir, quiet)
         }
         Cmd::Bench {
             nodes,
             thread_counts,
             repeats,
+            cases,
             json,
         } => {
-            let table = crumple::bench::run_benchmarks(&nodes, &thread_counts, repeats.max(1));
+            let table = crumple::bench::run_benchmarks(&nodes, &thread_counts, repeats.max(1), &cases);
             print!("{}", crumple::bench::format_table(&table));
             if let Some(p) = json {
                 let _ = std::fs::write(p, serde_json::to_string_pretty(&table).unwrap_or_default());
             }
             ExitCode::SUCCESS
+        }
+    }
+}
+
+/// Exit status of a run stopped by SIGINT/SIGTERM or `--stop-at-step`
+/// (a checkpoint was written).
+const EXIT_INTERRUPTED: u8 = 130;
+
+fn report(
+    result: Result<crumple::run::Summary, crumple::run::RunError>,
+    out: &std::path::Path,
+    quiet: bool,
+) -> ExitCode {
+    use crumple::run::RunError;
+    match result {
+        Ok(s) => {
+            if !quiet {
+                eprintln!(
+                    "{} after {} steps: R/R0 = {:.3}, Φ = {:.3}, E = {:.4e} J, balance error {:.2e}, {:.3e} node-steps/s on {} threads",
+                    s.status,
+                    s.steps,
+                    s.radius_ratio,
+                    s.volume_fraction,
+                    s.energies.stretching + s.energies.bending,
+                    s.relative_balance_error,
+                    s.node_steps_per_s,
+                    s.threads
+                );
+            }
+            ExitCode::SUCCESS
+        }
+        Err(RunError::Exists(p)) => {
+            eprintln!(
+                "error: output folder {} already exists and is not empty; use --overwrite to replace it, choose another with -o, or continue it with `crumple resume {}`",
+                p.display(),
+                p.display()
+            );
+            ExitCode::from(EXIT_INPUT)
+        }
+        Err(e @ (RunError::NotWritable { .. } | RunError::Resume(_))) => {
+            eprintln!("error: {e}");
+            ExitCode::from(EXIT_INPUT)
+        }
+        Err(e @ RunError::BlowUp(_)) => {
+            eprintln!("error: {e}");
+            eprintln!(
+                "the time series, the snapshots and summary.json in {} hold the state up to the failure; the last snapshot before it is the last good state",
+                out.display()
+            );
+            ExitCode::from(EXIT_BLOWUP)
+        }
+        Err(e @ RunError::Interrupted(_)) => {
+            eprintln!("{e}: crumple resume {}", out.display());
+            ExitCode::from(EXIT_INTERRUPTED)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
         }
     }
 }

@@ -113,3 +113,24 @@ where
     });
     parts.iter().fold(identity, |a, &b| combine(a, b))
 }
+
+/// Run `f(k)` for every item `k` of `items` in parallel and return the
+/// results combined in item order (so the result does not depend on the
+/// thread count). `scratch` must hold at least `items.len()` values.
+pub fn ordered_map_reduce<T, F, C>(items: &[usize], scratch: &mut [T], identity: T, combine: C, f: F) -> T
+where
+    T: Copy + Send + Sync,
+    F: Fn(usize) -> T + Sync + Send,
+    C: Fn(T, T) -> T,
+{
+    let parts = &mut scratch[..items.len()];
+    if items.len() == 1 {
+        parts[0] = f(items[0]);
+    } else {
+        parts
+            .par_iter_mut()
+            .zip(items.par_iter())
+            .for_each(|(out, &k)| *out = f(k));
+    }
+    parts.iter().fold(identity, |a, &b| combine(a, b))
+}

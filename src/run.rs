@@ -6,7 +6,7 @@ use crate::config::{Config, Derived};
 use crate::output::{self, fmt_f64, vtk};
 use crate::sim::Simulation;
 use glam::DVec3;
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -18,6 +18,21 @@ pub enum RunError {
     Io { path: PathBuf, err: std::io::Error },
     #[error("the run stopped: {0}")]
     BlowUp(#[from] crate::sim::BlowUp),
+    #[error("output folder {path} is not writable: {err}")]
+    NotWritable { path: PathBuf, err: std::io::Error },
+    #[error("interrupted after step {0}; a checkpoint was written; continue with `crumple resume`")]
+    Interrupted(u64),
+    #[error("cannot resume: {0}")]
+    Resume(String),
+}
+
+static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Ask the running loop to stop cleanly after the current step (called from
+/// the SIGINT/SIGTERM handler): it writes a checkpoint, flushes its outputs
+/// and returns [`RunError::Interrupted`].
+pub fn request_stop() {
+    STOP.store(true, std::sync::atomic::Ordering::SeqCst);
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
@@ -31,6 +46,8 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
 pub struct RunOptions {
     pub quiet: bool,
     pub overwrite: bool,
+    /// Stop cleanly (checkpoint, exit as interrupted) after this step.
+    pub stop_at_step: Option<u64>,
 }
 
 /// What `summary.json` holds.
@@ -102,13 +119,16 @@ const HEADER: &str = "step,time,radius_ratio,volume_fraction,stretching,bending,
 
 struct Observer {
     dir: PathBuf,
-    csv: std::io::BufWriter<std::fs::File>,
+    /// The whole time series; rewritten atomically at every flush, so the
+    /// file on disk is always complete.
+    csv: String,
     pvd: Vec<(f64, String)>,
     area: f64,
     thickness: f64,
     r0: f64,
     e0: f64,
     snapshots: bool,
+    config_digest: u64,
 }
 
 impl Observer {
@@ -143,6 +163,7 @@ impl Observer {
             fmt_f64(obs.pressure),
             fmt_f64(obs.force),
         ];
+        use std::fmt::Write as _;
         writeln!(
             self.csv,
             "{},{},{},{},{},{},{}",
@@ -154,11 +175,39 @@ impl Observer {
             cs.rebuilds,
             fmt_f64(s.radius_of_gyration())
         )
-        .map_err(io(&self.dir))
+        .expect("writing to a String");
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<(), RunError> {
+        let p = self.dir.join("timeseries.csv");
+        output::write_atomic(&p, self.csv.as_bytes()).map_err(io(&p))
+    }
+
+    fn checkpoint(&mut self, s: &Simulation) -> Result<(), RunError> {
+        self.flush()?;
+        let (contact_x_build, contact_rebuilds) = s.contact.as_ref().map(|c| c.save_state()).unwrap_or_default();
+        let ck = crate::checkpoint::Checkpoint {
+            config_digest: self.config_digest,
+            step: s.step,
+            time: s.time,
+            work: s.work,
+            dissipated: s.dissipated,
+            e0: self.e0,
+            x: s.x.clone(),
+            v: s.v.clone(),
+            contact_x_build,
+            contact_rebuilds,
+            confinement: s.confinement.as_ref().map(|c| c.save_state()).unwrap_or_default(),
+            pvd: self.pvd.clone(),
+            timeseries: self.csv.clone(),
+        };
+        let p = self.dir.join("checkpoint.bin");
+        ck.write(&p).map_err(io(&p))
     }
 
     fn snapshot(&mut self, s: &Simulation) -> Result<(), RunError> {
-        self.csv.flush().map_err(io(&self.dir))?;
+        self.flush()?;
         if !self.snapshots {
             return Ok(());
         }
@@ -197,64 +246,210 @@ impl Observer {
 /// Prepare an empty run folder. Refuses a non-empty existing one unless
 /// `overwrite`, in which case the old crumple outputs are removed.
 pub fn prepare_dir(dir: &Path, overwrite: bool) -> Result<(), RunError> {
+    let not_writable = |err| RunError::NotWritable {
+        path: dir.to_path_buf(),
+        err,
+    };
     if dir.exists() {
-        let nonempty = std::fs::read_dir(dir).map_err(io(dir))?.next().is_some();
+        let nonempty = std::fs::read_dir(dir).map_err(not_writable)?.next().is_some();
         if nonempty && !overwrite {
             return Err(RunError::Exists(dir.to_path_buf()));
         }
         if nonempty {
-            for f in ["timeseries.csv", "summary.json", "config.resolved.toml", "sheet.pvd"] {
+            // Check writability before removing anything.
+            let probe = dir.join(".crumple-write-test");
+            std::fs::write(&probe, b"").map_err(not_writable)?;
+            let _ = std::fs::remove_file(&probe);
+            for f in [
+                "timeseries.csv",
+                "summary.json",
+                "config.resolved.toml",
+                "sheet.pvd",
+                "checkpoint.bin",
+            ] {
                 let _ = std::fs::remove_file(dir.join(f));
             }
             let _ = std::fs::remove_dir_all(dir.join("snapshots"));
         }
     }
-    std::fs::create_dir_all(dir.join("snapshots")).map_err(io(dir))
+    std::fs::create_dir_all(dir.join("snapshots")).map_err(not_writable)?;
+    let probe = dir.join(".crumple-write-test");
+    std::fs::write(&probe, b"").map_err(not_writable)?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+/// Bytes the planned outputs will take: snapshots (about 250 B per node
+/// each, base64 included), a checkpoint (72 B per node) and the time series.
+pub fn planned_output_bytes(cfg: &Config, d: &Derived) -> u64 {
+    let snaps = if cfg.output.snapshots {
+        d.steps / d.snapshot_interval + 2
+    } else {
+        0
+    };
+    let rows = d.steps / d.timeseries_interval + 2;
+    snaps * 250 * d.nodes as u64 + 2 * 72 * d.nodes as u64 + rows * 400
+}
+
+/// Free bytes on the file system holding `dir` (or its nearest existing
+/// ancestor), if the platform tells.
+pub fn available_bytes(dir: &Path) -> Option<u64> {
+    let mut p = dir.to_path_buf();
+    while !p.exists() {
+        p = p.parent()?.to_path_buf();
+        if p.as_os_str().is_empty() {
+            p = PathBuf::from(".");
+        }
+    }
+    let c = std::ffi::CString::new(p.as_os_str().as_encoded_bytes()).ok()?;
+    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+    // SAFETY: c is a valid C string, st a valid out-pointer.
+    let r = unsafe { libc::statvfs(c.as_ptr(), &mut st) };
+    (r == 0).then(|| st.f_bavail as u64 * st.f_frsize as u64)
+}
+
+/// Digest of the resolved config text, stored in checkpoints.
+fn digest(text: &str) -> u64 {
+    crate::checkpoint::fnv1a(text.as_bytes())
 }
 
 /// Run a validated config into `dir`.
 pub fn run(cfg: &Config, d: &Derived, dir: &Path, opts: &RunOptions) -> Result<Summary, RunError> {
     prepare_dir(dir, opts.overwrite)?;
+    let resolved = resolved_toml(cfg, d);
     let p = dir.join("config.resolved.toml");
-    output::write_atomic(&p, resolved_toml(cfg, d).as_bytes()).map_err(io(&p))?;
-    let mut sim = crate::setup::build(cfg, d);
-    let csv_path = dir.join("timeseries.csv");
-    let file = std::fs::File::create(&csv_path).map_err(io(&csv_path))?;
+    output::write_atomic(&p, resolved.as_bytes()).map_err(io(&p))?;
+    let sim = crate::setup::build(cfg, d);
     let mut obs = Observer {
         dir: dir.to_path_buf(),
-        csv: std::io::BufWriter::new(file),
+        csv: format!("{HEADER}\n"),
         pvd: Vec::new(),
         area: d.sheet_area,
         thickness: cfg.material.thickness,
         r0: d.initial_radius,
         e0: sim.total_energy(),
         snapshots: cfg.output.snapshots,
+        config_digest: digest(&resolved),
     };
-    writeln!(obs.csv, "{HEADER}").map_err(io(&csv_path))?;
     obs.row(&sim)?;
     obs.snapshot(&sim)?;
+    obs.checkpoint(&sim)?;
+    drive(cfg, d, sim, obs, opts)
+}
+
+/// The config part of a `config.resolved.toml` (without the derived table).
+fn config_part(resolved: &str) -> &str {
+    resolved.split("\n# Derived quantities").next().unwrap_or(resolved)
+}
+
+/// Continue the run in `dir` from its checkpoint. The continuation is bit
+/// for bit the same as an uninterrupted run, whatever the thread counts.
+pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary, RunError> {
+    let p = dir.join("config.resolved.toml");
+    let resolved = std::fs::read_to_string(&p)
+        .map_err(|e| RunError::Resume(format!("{} is not a crumple run folder: {e}", dir.display())))?;
+    let cfg =
+        Config::from_toml(config_part(&resolved)).map_err(|e| RunError::Resume(format!("{}: {e}", p.display())))?;
+    let d = cfg
+        .derive()
+        .map_err(|e| RunError::Resume(format!("{}: {e}", p.display())))?;
+    let ck = crate::checkpoint::Checkpoint::read(&dir.join("checkpoint.bin"))
+        .map_err(|e| RunError::Resume(e.to_string()))?;
+    if ck.config_digest != digest(&resolved) {
+        return Err(RunError::Resume(format!(
+            "{} was changed after the checkpoint was written; a resumed run must use the same config",
+            p.display()
+        )));
+    }
+    // Temporary files left by a kill during an atomic write.
+    for sub in [dir.to_path_buf(), dir.join("snapshots")] {
+        if let Ok(entries) = std::fs::read_dir(&sub) {
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().to_string();
+                if name.starts_with('.') && name.ends_with(".tmp") {
+                    let _ = std::fs::remove_file(e.path());
+                }
+            }
+        }
+    }
+    let mut sim = crate::setup::build(&cfg, &d);
+    if ck.x.len() != sim.nodes() || ck.v.len() != sim.nodes() {
+        return Err(RunError::Resume(format!(
+            "checkpoint has {} nodes, the config {}",
+            ck.x.len(),
+            sim.nodes()
+        )));
+    }
+    sim.x.clone_from(&ck.x);
+    sim.v.clone_from(&ck.v);
+    sim.step = ck.step;
+    sim.time = ck.time;
+    if let Some(c) = sim.confinement.as_mut() {
+        c.restore_state(&ck.confinement).map_err(RunError::Resume)?;
+    }
+    if let Some(c) = sim.contact.as_mut() {
+        c.restore_state(&ck.contact_x_build, ck.contact_rebuilds);
+    }
+    sim.compute_forces();
+    sim.work = ck.work;
+    sim.dissipated = ck.dissipated;
+    let o = sim.confinement_obs().unwrap_or_default();
+    if sim.step >= d.steps
+        || (d.final_radius > 0.0 && o.radius <= d.final_radius)
+        || cfg.confinement.stop_force.is_some_and(|f| o.force >= f)
+    {
+        return Err(RunError::Resume(format!(
+            "the run in {} is already complete (step {})",
+            dir.display(),
+            sim.step
+        )));
+    }
+    let mut obs = Observer {
+        dir: dir.to_path_buf(),
+        csv: ck.timeseries.clone(),
+        pvd: ck.pvd.clone(),
+        area: d.sheet_area,
+        thickness: cfg.material.thickness,
+        r0: d.initial_radius,
+        e0: ck.e0,
+        snapshots: cfg.output.snapshots,
+        config_digest: ck.config_digest,
+    };
+    obs.flush()?;
+    if !opts.quiet {
+        eprintln!("resuming {} at step {} of {}", dir.display(), sim.step, d.steps);
+    }
+    drive(&cfg, &d, sim, obs, opts)
+}
+
+fn drive(
+    cfg: &Config,
+    d: &Derived,
+    mut sim: Simulation,
+    mut obs: Observer,
+    opts: &RunOptions,
+) -> Result<Summary, RunError> {
+    let dir = obs.dir.clone();
     let stops = &cfg.confinement;
     let r_stop = d.final_radius;
+    let ck_every = cfg.output.checkpoint_interval.unwrap_or(d.snapshot_interval).max(1);
     let progress = Progress::new(d.steps, opts.quiet);
     let start = Instant::now();
     let status;
-    let mut diagnosis = None;
-    let mut last_snap = 0;
+    let step0 = sim.step;
     loop {
         if let Err(e) = sim.step().and_then(|_| {
             if sim.step.is_multiple_of(d.timeseries_interval) {
-                sim.check_health(cfg.material.thickness.max(d.lattice_constant))
+                sim.check_health(cfg.material.thickness.max(d.lattice_constant), obs.e0)
             } else {
                 Ok(())
             }
         }) {
-            let status = "blown_up".to_string();
-            diagnosis = Some(e.to_string());
             obs.row(&sim)?;
-            obs.csv.flush().map_err(io(&csv_path))?;
+            obs.flush()?;
             progress.finish();
-            let summary = make_summary(&sim, &obs, d, start, status, diagnosis);
-            write_summary(dir, &summary)?;
+            let summary = make_summary(&sim, &obs, d, start, step0, "blown_up".into(), Some(e.to_string()));
+            write_summary(&dir, &summary)?;
             return Err(RunError::BlowUp(e));
         }
         let o = sim.confinement_obs().unwrap_or_default();
@@ -266,12 +461,14 @@ pub fn run(cfg: &Config, d: &Derived, dir: &Path, opts: &RunOptions) -> Result<S
         }
         if sim.step.is_multiple_of(d.snapshot_interval) || done {
             obs.snapshot(&sim)?;
-            last_snap = sim.step;
+        }
+        if sim.step.is_multiple_of(ck_every) || done {
+            obs.checkpoint(&sim)?;
         }
         progress.update(&sim, &obs);
         if done {
             if stops.stop_force.is_some_and(|f| o.force >= f) {
-                status = "completed: confining force reached".into();
+                status = "completed: confining force reached".to_string();
             } else if r_stop > 0.0 && o.radius <= r_stop {
                 status = "completed: final radius reached".into();
             } else {
@@ -279,12 +476,18 @@ pub fn run(cfg: &Config, d: &Derived, dir: &Path, opts: &RunOptions) -> Result<S
             }
             break;
         }
+        if STOP.load(std::sync::atomic::Ordering::SeqCst) || opts.stop_at_step == Some(sim.step) {
+            obs.checkpoint(&sim)?;
+            progress.finish();
+            let summary = make_summary(&sim, &obs, d, start, step0, "interrupted".into(), None);
+            write_summary(&dir, &summary)?;
+            return Err(RunError::Interrupted(sim.step));
+        }
     }
-    let _ = last_snap;
-    obs.csv.flush().map_err(io(&csv_path))?;
+    obs.flush()?;
     progress.finish();
-    let summary = make_summary(&sim, &obs, d, start, status, diagnosis);
-    write_summary(dir, &summary)?;
+    let summary = make_summary(&sim, &obs, d, start, step0, status, None);
+    write_summary(&dir, &summary)?;
     Ok(summary)
 }
 
@@ -293,6 +496,7 @@ fn make_summary(
     obs: &Observer,
     d: &Derived,
     start: Instant,
+    step0: u64,
     status: String,
     diagnosis: Option<String>,
 ) -> Summary {
@@ -310,7 +514,7 @@ fn make_summary(
         time_step: d.time_step,
         threads: rayon::current_num_threads(),
         wall_time_s: wall,
-        node_steps_per_s: sim.step as f64 * sim.nodes() as f64 / wall.max(1e-9),
+        node_steps_per_s: (sim.step - step0) as f64 * sim.nodes() as f64 / wall.max(1e-9),
         radius_ratio: o.radius / obs.r0,
         volume_fraction: if o.radius > 0.0 {
             obs.volume_fraction(o.radius)

@@ -66,6 +66,12 @@ pub enum BlowUp {
     )]
     NonFinite { step: u64, what: &'static str, value: f64 },
     #[error(
+        "step {step}: the energy grew {excess:.3e} J more than the work done on the sheet ({work:.3e} J); \
+         the integration is unstable. Likely cause: time step too large for the stiffest term \
+         (contact or wall stiffness too high for the time step)"
+    )]
+    EnergyJump { step: u64, excess: f64, work: f64 },
+    #[error(
         "step {step}: a node is {depth:.3e} m outside the confining shell ({frac:.2} h); it is escaping. \
          Likely cause: the shell shrinks too fast or the wall stiffness (confinement.stiffness) is too low"
     )]
@@ -256,6 +262,13 @@ impl Simulation {
         Ok(())
     }
 
+    /// Set the confinement's protocol speed (m/s), e.g. 0 to hold a state.
+    pub fn set_confinement_speed(&mut self, speed: f64) {
+        if let Some(c) = self.confinement.as_mut() {
+            c.set_speed(speed);
+        }
+    }
+
     /// Kinetic energy ½ m Σ v² at the full step (J).
     pub fn kinetic_energy(&self) -> f64 {
         0.5 * self.mass * self.v.iter().map(|v| v.length_squared()).sum::<f64>()
@@ -292,14 +305,30 @@ impl Simulation {
         (self.x.iter().map(|p| (*p - mean).length_squared()).sum::<f64>() / n).sqrt()
     }
 
-    /// Check the state for non-finite values and escaped nodes.
-    pub fn check_health(&self, max_escape: f64) -> Result<(), BlowUp> {
+    /// Check the state for non-finite values, energy created from nothing
+    /// and escaped nodes. `e0` is the total energy at step 0.
+    pub fn check_health(&self, max_escape: f64, e0: f64) -> Result<(), BlowUp> {
         let e = self.total_energy();
         if !e.is_finite() {
             return Err(BlowUp::NonFinite {
                 step: self.step,
                 what: "total energy",
                 value: e,
+            });
+        }
+        // Energy may only come from the work done on the sheet: ΔE ≤ W − D.
+        let excess = (e - e0) - (self.work - self.dissipated);
+        let scale = self
+            .work
+            .abs()
+            .max(e0.abs())
+            .max(self.energies.potential().abs())
+            .max(f64::MIN_POSITIVE);
+        if excess > 0.1 * scale {
+            return Err(BlowUp::EnergyJump {
+                step: self.step,
+                excess,
+                work: self.work,
             });
         }
         if let Some(c) = &self.confinement {

@@ -249,3 +249,114 @@ mod tests {
         ));
     }
 }
+
+/// Elements grouped into blocks of nearby node indices, and blocks grouped
+/// into colours such that blocks of one colour touch disjoint node ranges.
+///
+/// A block is processed sequentially by one thread (its nodes stay in
+/// cache); blocks of one colour run in parallel. Every node therefore
+/// receives its contributions in a fixed order: by colour, then by the
+/// element order inside its block, whatever the number of threads.
+#[derive(Clone, Debug, Default)]
+pub struct BlockColoring {
+    /// Element range of each block (in the reordered element array).
+    pub blocks: Vec<std::ops::Range<usize>>,
+    /// Block indices of each colour.
+    pub colors: Vec<Vec<usize>>,
+}
+
+/// Partition elements into blocks by the block of their smallest node
+/// (`block_nodes` consecutive node indices per block), keeping the element
+/// order within a block, and colour the blocks greedily by the overlap of
+/// their node spans. Returns the permutation of the elements.
+pub fn block_color<const K: usize>(elems: &[[u32; K]], block_nodes: usize) -> (Vec<usize>, BlockColoring) {
+    let key = |e: &[u32; K]| *e.iter().min().unwrap() as usize / block_nodes;
+    let mut perm: Vec<usize> = (0..elems.len()).collect();
+    perm.sort_by_key(|&e| (key(&elems[e]), e));
+    let mut blocks = Vec::new();
+    let mut spans: Vec<(u32, u32)> = Vec::new();
+    let mut start = 0;
+    while start < perm.len() {
+        let k = key(&elems[perm[start]]);
+        let mut end = start;
+        let (mut lo, mut hi) = (u32::MAX, 0);
+        while end < perm.len() && key(&elems[perm[end]]) == k {
+            for &n in &elems[perm[end]] {
+                lo = lo.min(n);
+                hi = hi.max(n);
+            }
+            end += 1;
+        }
+        blocks.push(start..end);
+        spans.push((lo, hi));
+        start = end;
+    }
+    let mut color_of: Vec<usize> = Vec::with_capacity(blocks.len());
+    let mut colors: Vec<Vec<usize>> = Vec::new();
+    for b in 0..blocks.len() {
+        let (lo, hi) = spans[b];
+        let mut used = vec![false; colors.len() + 1];
+        for p in 0..b {
+            let (plo, phi) = spans[p];
+            if plo <= hi && lo <= phi {
+                used[color_of[p]] = true;
+            }
+        }
+        let c = used.iter().position(|u| !u).unwrap();
+        if c == colors.len() {
+            colors.push(Vec::new());
+        }
+        colors[c].push(b);
+        color_of.push(c);
+    }
+    (perm, BlockColoring { blocks, colors })
+}
+
+/// Largest index difference between two nodes of one element (the mesh
+/// bandwidth), which sets the block size needed for two colours.
+pub fn bandwidth<const K: usize>(elems: &[[u32; K]]) -> usize {
+    elems
+        .iter()
+        .map(|e| (e.iter().max().unwrap() - e.iter().min().unwrap()) as usize)
+        .max()
+        .unwrap_or(0)
+}
+
+#[cfg(test)]
+mod block_tests {
+    use super::*;
+    use crate::lattice::{Shape, generate};
+
+    #[test]
+    fn block_colours_touch_disjoint_nodes_and_cover_every_element() {
+        let m = generate(
+            Shape::Rectangle {
+                width: 3.0,
+                height: 2.0,
+            },
+            0.05,
+            0.0,
+        );
+        let t = Topology::build(m.node_count(), &m.triangles).unwrap();
+        let bw = bandwidth(&t.hinges);
+        let (perm, bc) = block_color(&t.hinges, (2 * bw).max(64));
+        let mut sorted = perm.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..t.hinges.len()).collect::<Vec<_>>());
+        assert!(bc.colors.len() <= 2, "{} colours", bc.colors.len());
+        for col in &bc.colors {
+            let mut owner = vec![usize::MAX; t.nodes];
+            for &b in col {
+                for &e in &perm[bc.blocks[b].clone()] {
+                    for &n in &t.hinges[e] {
+                        assert!(
+                            owner[n as usize] == usize::MAX || owner[n as usize] == b,
+                            "node {n} in two blocks of a colour"
+                        );
+                        owner[n as usize] = b;
+                    }
+                }
+            }
+        }
+    }
+}

@@ -50,6 +50,7 @@ fn run_with_threads(cfg: &Config, threads: usize, dir: &std::path::Path) -> crum
             &RunOptions {
                 quiet: true,
                 overwrite: true,
+                stop_at_step: None,
             },
         )
     })

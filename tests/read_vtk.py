@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Independent reader for crumple's VTK output (standard library only).
 
-Usage: read_vtk.py RUN_DIR NODES
+Usage: read_vtk.py RUN_DIR NODES [--any-nodes]   (NODES = 0: any count)
 
 Parses RUN_DIR/sheet.pvd and every .vtu it lists with xml.etree, decodes
 the inline base64 binary arrays (UInt64 header), and checks the node and
@@ -29,7 +29,7 @@ def check_vtu(path, nodes):
     assert root.get("type") == "UnstructuredGrid", path
     piece = root.find("UnstructuredGrid/Piece")
     npts, ncells = int(piece.get("NumberOfPoints")), int(piece.get("NumberOfCells"))
-    if npts != nodes:
+    if nodes and npts != nodes:
         raise SystemExit(f"{path}: {npts} points, expected {nodes}")
     pts = decode(piece.find("Points/DataArray"))
     if len(pts) != 3 * npts or not all(math.isfinite(v) for v in pts):

@@ -12,6 +12,9 @@ pub struct CellGrid {
     dims: [usize; 3],
     cell_start: Vec<u32>,
     nodes: Vec<u32>,
+    /// Positions in cell order (`pos[k]` is the position of `nodes[k]`),
+    /// so a neighbour scan reads contiguous memory.
+    pos: Vec<DVec3>,
     cell_of: Vec<u32>,
 }
 
@@ -52,11 +55,13 @@ impl CellGrid {
             self.cell_start[c + 1] += self.cell_start[c];
         }
         self.nodes.resize(n, 0);
+        self.pos.resize(n, DVec3::ZERO);
         // Fill: reuse a running offset per cell (cell_start shifted).
         let mut fill: Vec<u32> = self.cell_start[..ncell].to_vec();
-        for i in 0..n {
+        for (i, p) in x.iter().enumerate() {
             let c = self.cell_of[i] as usize;
             self.nodes[fill[c] as usize] = i as u32;
+            self.pos[fill[c] as usize] = *p;
             fill[c] += 1;
         }
     }
@@ -77,10 +82,11 @@ impl CellGrid {
         (c * self.dims[1] + b) * self.dims[0] + a
     }
 
-    /// Call `f(j)` for every node in the 27 cells around `p` (including
-    /// `p`'s own cell), in a fixed order.
+    /// Call `f(j, x_j)` for every node in the 27 cells around `p`
+    /// (including `p`'s own cell), in a fixed order, with its position at
+    /// the time the grid was built.
     #[inline]
-    pub fn for_each_near(&self, p: DVec3, mut f: impl FnMut(u32)) {
+    pub fn for_each_near(&self, p: DVec3, mut f: impl FnMut(u32, DVec3)) {
         let [a, b, c] = self.coords(p);
         let [nx, ny, nz] = self.dims;
         for cz in c.saturating_sub(1)..=(c + 1).min(nz - 1) {
@@ -90,14 +96,14 @@ impl CellGrid {
                 let hi = row + (a + 1).min(nx - 1);
                 let s = self.cell_start[lo] as usize;
                 let e = self.cell_start[hi + 1] as usize;
-                for &j in &self.nodes[s..e] {
-                    f(j);
+                for (&j, &xj) in self.nodes[s..e].iter().zip(&self.pos[s..e]) {
+                    f(j, xj);
                 }
             }
         }
     }
 
     pub fn memory_bytes(&self) -> usize {
-        4 * (self.cell_start.capacity() + self.nodes.capacity() + self.cell_of.capacity())
+        4 * (self.cell_start.capacity() + self.nodes.capacity() + self.cell_of.capacity()) + 24 * self.pos.capacity()
     }
 }

@@ -27,4 +27,8 @@ pub trait ContactModel: ForceTerm {
     fn stats(&self) -> ContactStats;
     /// Bytes held by the contact data structures.
     fn memory_bytes(&self) -> usize;
+    /// Positions at the last list build and the rebuild count, for checkpoints.
+    fn save_state(&self) -> (Vec<DVec3>, u64);
+    /// Rebuild the lists exactly as they were from the saved positions.
+    fn restore_state(&mut self, x_build: &[DVec3], rebuilds: u64);
 }

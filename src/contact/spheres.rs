@@ -33,6 +33,7 @@ pub struct NodeSpheres {
     start: Vec<u32>,
     list: Vec<u32>,
     counts: Vec<u32>,
+    chunk_lists: Vec<Vec<u32>>,
     scratch: Vec<[f64; 2]>,
     stats: ContactStats,
     built: bool,
@@ -52,6 +53,7 @@ impl NodeSpheres {
             start: vec![0; n + 1],
             list: Vec::new(),
             counts: vec![0; n],
+            chunk_lists: Vec::new(),
             scratch: vec![[0.0; 2]; par::chunks_for(n)],
             stats: ContactStats::default(),
             built: false,
@@ -62,49 +64,45 @@ impl NodeSpheres {
         bonded(&self.bonded_start, &self.bonded, i, j)
     }
 
-    /// Rebuild the candidate lists from scratch.
+    /// Rebuild the candidate lists from scratch: one neighbour search per
+    /// node into per-chunk buffers (fixed chunks, so the result does not
+    /// depend on the thread count), then a copy into the CSR arrays.
     pub fn rebuild(&mut self, x: &[DVec3]) {
         let n = x.len();
         let cut = self.diameter + self.skin;
         let cut2 = cut * cut;
         self.grid.build(x, cut);
         let (grid, bs, bl) = (&self.grid, &self.bonded_start, &self.bonded);
-        // Pass 1: count.
-        let cp = SharedMut::new(&mut self.counts);
+        let nc = par::chunks_for(n);
+        self.chunk_lists.resize_with(nc, Vec::new);
+        let counts = SharedMut::new(&mut self.counts);
+        let lists = SharedMut::new(&mut self.chunk_lists);
         par::chunked_for(n, |r| {
+            // SAFETY: chunk r.start / CHUNK is owned by this call only, and so
+            // are the counts of its nodes.
+            let buf = unsafe { lists.get(r.start / par::CHUNK) };
+            buf.clear();
             for i in r {
-                let mut c = 0u32;
-                grid.for_each_near(x[i], |j| {
-                    if j as usize != i && (x[j as usize] - x[i]).length_squared() < cut2 && !bonded(bs, bl, i, j) {
-                        c += 1;
+                let before = buf.len();
+                let xi = x[i];
+                grid.for_each_near(xi, |j, xj| {
+                    if (xj - xi).length_squared() < cut2 && j as usize != i && !bonded(bs, bl, i, j) {
+                        buf.push(j);
                     }
                 });
-                // SAFETY: each i is visited by exactly one chunk.
-                unsafe { *cp.get(i) = c };
+                unsafe { *counts.get(i) = (buf.len() - before) as u32 };
             }
         });
         self.start[0] = 0;
         for i in 0..n {
             self.start[i + 1] = self.start[i] + self.counts[i];
         }
-        let total = self.start[n] as usize;
-        self.list.resize(total, 0);
-        let start = &self.start;
-        let lp = SharedMut::new(&mut self.list);
-        par::chunked_for(n, |r| {
-            for i in r {
-                let mut k = start[i] as usize;
-                grid.for_each_near(x[i], |j| {
-                    if j as usize != i && (x[j as usize] - x[i]).length_squared() < cut2 && !bonded(bs, bl, i, j) {
-                        // SAFETY: node i owns list[start[i]..start[i+1]].
-                        unsafe { *lp.get(k) = j };
-                        k += 1;
-                    }
-                });
-            }
-        });
+        self.list.clear();
+        for buf in &self.chunk_lists {
+            self.list.extend_from_slice(buf);
+        }
         self.x_build.copy_from_slice(x);
-        self.stats.candidates = total as u64 / 2;
+        self.stats.candidates = self.list.len() as u64 / 2;
         self.stats.rebuilds += 1;
         self.built = true;
     }
@@ -223,6 +221,13 @@ impl ForceTerm for NodeSpheres {
 }
 
 impl ContactModel for NodeSpheres {
+    fn save_state(&self) -> (Vec<DVec3>, u64) {
+        (self.x_build.clone(), self.stats.rebuilds)
+    }
+    fn restore_state(&mut self, x_build: &[DVec3], rebuilds: u64) {
+        self.rebuild(x_build);
+        self.stats.rebuilds = rebuilds;
+    }
     fn update(&mut self, x: &[DVec3]) -> bool {
         if !self.built || self.max_displacement(x) > 0.5 * self.skin {
             self.rebuild(x);

@@ -14,7 +14,7 @@ use super::hinges::Hinges;
 use super::springs::Springs;
 use super::{EnergyKind, ForceTerm, SplitEnergy};
 use crate::par::{self, SharedMut};
-use crate::topology::{Coloring, Topology};
+use crate::topology::{BlockColoring, Topology, bandwidth, block_color};
 use glam::DVec3;
 use std::collections::HashMap;
 
@@ -27,7 +27,7 @@ pub struct SeungSheet {
     hinges: Vec<[u32; 4]>,
     hinge_tris: Vec<[u32; 2]>,
     hinge_rest: Vec<f64>,
-    colors: Coloring,
+    blocks: BlockColoring,
     boundary: Vec<[u32; 2]>,
     boundary_rest: Vec<f64>,
     pub k: f64,
@@ -45,13 +45,16 @@ impl SeungSheet {
                 tri_of.insert((tri[c], tri[(c + 1) % 3]), t as u32);
             }
         }
-        let hinge_tris = topo
-            .hinges
+        // Blocks of nearby nodes, two colours for a lattice numbered row by row.
+        let block_nodes = (2 * bandwidth(&topo.hinges) + 2).max(256);
+        let (perm, blocks) = block_color(&topo.hinges, block_nodes);
+        let hinges: Vec<[u32; 4]> = perm.iter().map(|&e| topo.hinges[e]).collect();
+        let hinge_tris = hinges
             .iter()
             .map(|h| [tri_of[&(h[0], h[1])], tri_of[&(h[1], h[0])]])
             .collect();
         let rest = |i: u32, j: u32| (x0[j as usize] - x0[i as usize]).length();
-        let hinge_rest = topo.hinges.iter().map(|h| rest(h[0], h[1])).collect();
+        let hinge_rest = hinges.iter().map(|h| rest(h[0], h[1])).collect();
         let interior: std::collections::HashSet<(u32, u32)> =
             topo.hinges.iter().map(|h| (h[0].min(h[1]), h[0].max(h[1]))).collect();
         let mut boundary: Vec<[u32; 2]> = topo
@@ -71,17 +74,17 @@ impl SeungSheet {
             triangles: topo.triangles.clone(),
             normals: vec![DVec3::ZERO; nt],
             inv_area2: vec![0.0; nt],
-            hinges: topo.hinges.clone(),
+            hinges,
             hinge_tris,
             hinge_rest,
-            colors: topo.hinge_colors.clone(),
+            blocks,
             boundary,
             boundary_rest,
             k,
             k_hinge,
             springs: Springs::new(topo, x0, k),
             bends: Hinges::new(topo, k_hinge),
-            scratch: vec![[0.0; 2]; par::chunks_for(max_color.max(nt))],
+            scratch: vec![[0.0; 2]; max_color.max(1)],
         }
     }
 
@@ -127,21 +130,17 @@ impl ForceTerm for SeungSheet {
         let (nrm, ia2) = (&self.normals, &self.inv_area2);
         let mut scratch = std::mem::take(&mut self.scratch);
         let (mut es, mut eb) = (0.0, 0.0);
-        for c in 0..self.colors.colors() {
-            let r = self.colors.range(c);
-            let (hs, ts, rl) = (
-                &self.hinges[r.clone()],
-                &self.hinge_tris[r.clone()],
-                &self.hinge_rest[r],
-            );
-            let [s, b] = par::chunked_reduce(
-                hs.len(),
+        let (hs, ts, rl) = (&self.hinges, &self.hinge_tris, &self.hinge_rest);
+        let ranges = &self.blocks.blocks;
+        for color in &self.blocks.colors {
+            let [s, b] = par::ordered_map_reduce(
+                color,
                 &mut scratch,
                 [0.0, 0.0],
                 |a, b| [a[0] + b[0], a[1] + b[1]],
-                |range| {
+                |block| {
                     let (mut es, mut eb) = (0.0, 0.0);
-                    for h in range {
+                    for h in ranges[block].clone() {
                         let [i1, i2, i3, i4] = hs[h].map(|i| i as usize);
                         let [ta, tb] = ts[h].map(|t| t as usize);
                         let (x1, x2) = (x[i1], x[i2]);
@@ -160,7 +159,8 @@ impl ForceTerm for SeungSheet {
                         let len = e.length();
                         let st = len - rl[h];
                         let fs = e * (k * st / len);
-                        // SAFETY: within one colour no two hinges share a node.
+                        // SAFETY: blocks of one colour touch disjoint nodes,
+                        // and a block is processed by one thread.
                         unsafe {
                             *fp.get(i1) += d1b - d2a - d3 + fs;
                             *fp.get(i2) += d2a - d1b - d4 - fs;
