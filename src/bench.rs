@@ -54,7 +54,7 @@ pub fn square_config(nodes: usize, contacts: bool, shrink: Option<f64>, stop_phi
 }
 
 fn cache_path(nodes: usize) -> PathBuf {
-    PathBuf::from("target/bench-cache").join(format!("crumpled_{nodes}_v2.bin"))
+    PathBuf::from("target/bench-cache").join(format!("crumpled_{nodes}_v3.bin"))
 }
 
 /// Positions of a sheet crumpled to Φ ≈ 0.3, from the cache or made now.
@@ -89,9 +89,26 @@ fn crumpled_positions(nodes: usize, quiet: bool) -> Vec<DVec3> {
     }
     let mut sim = setup::build(&cfg, &d);
     let r_stop = d.final_radius;
-    while sim.confinement_obs().map(|o| o.radius).unwrap_or(0.0) > r_stop {
+    // Slow down for the dense end of the compression (Φ > 0.2), where a fast
+    // shell outruns the many layers pressed against it.
+    let r_slow = r_stop * 1.5f64.cbrt();
+    let mut slowed = false;
+    let radius = |s: &Simulation| s.confinement_obs().map(|o| o.radius).unwrap_or(0.0);
+    while radius(&sim) > r_stop {
+        if !slowed && radius(&sim) < r_slow {
+            sim.set_confinement_speed(0.25 * speed);
+            slowed = true;
+        }
         if let Err(e) = sim.step() {
             panic!("bench preparation blew up: {e}");
+        }
+    }
+    // Let the crumpled sheet settle at fixed radius, so the benchmark sees a
+    // crumpled state rather than the transient of the fast compression.
+    sim.set_confinement_speed(0.0);
+    for _ in 0..3000 {
+        if let Err(e) = sim.step() {
+            panic!("bench preparation blew up while settling: {e}");
         }
     }
     let bytes: Vec<u8> = sim

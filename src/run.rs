@@ -440,11 +440,13 @@ fn drive(
     loop {
         if let Err(e) = sim.step().and_then(|_| {
             if sim.step.is_multiple_of(d.timeseries_interval) {
+                sim.sync();
                 sim.check_health(cfg.material.thickness.max(d.lattice_constant), obs.e0)
             } else {
                 Ok(())
             }
         }) {
+            sim.sync();
             obs.row(&sim)?;
             obs.flush()?;
             progress.finish();
@@ -456,6 +458,15 @@ fn drive(
         let done = sim.step >= d.steps
             || (r_stop > 0.0 && o.radius <= r_stop)
             || stops.stop_force.is_some_and(|f| o.force >= f);
+        let stop = STOP.load(std::sync::atomic::Ordering::SeqCst) || opts.stop_at_step == Some(sim.step);
+        if done
+            || stop
+            || sim.step.is_multiple_of(d.timeseries_interval)
+            || sim.step.is_multiple_of(d.snapshot_interval)
+            || sim.step.is_multiple_of(ck_every)
+        {
+            sim.sync();
+        }
         if sim.step.is_multiple_of(d.timeseries_interval) || done {
             obs.row(&sim)?;
         }
@@ -476,7 +487,7 @@ fn drive(
             }
             break;
         }
-        if STOP.load(std::sync::atomic::Ordering::SeqCst) || opts.stop_at_step == Some(sim.step) {
+        if stop {
             obs.checkpoint(&sim)?;
             progress.finish();
             let summary = make_summary(&sim, &obs, d, start, step0, "interrupted".into(), None);

@@ -103,8 +103,10 @@ pub struct Simulation {
     /// Energy removed by damping, integrated (J).
     pub dissipated: f64,
     pub energies: Energies,
-    scratch: Vec<[f64; 2]>,
+    scratch: Vec<[f64; 3]>,
     scratch1: Vec<f64>,
+    /// The closing half kick and damping of the last step are not done yet.
+    pending: bool,
 }
 
 impl Simulation {
@@ -140,8 +142,9 @@ impl Simulation {
             work: 0.0,
             dissipated: 0.0,
             energies: Energies::default(),
-            scratch: vec![[0.0; 2]; par::chunks_for(n)],
+            scratch: vec![[0.0; 3]; par::chunks_for(n)],
             scratch1: vec![0.0; par::chunks_for(n)],
+            pending: false,
         };
         s.compute_forces();
         s
@@ -192,18 +195,28 @@ impl Simulation {
             SharedMut::new(&mut self.v),
             SharedMut::new(&mut self.f),
         );
+        // [B(Δt/2) O(Δt/2) of the previous step if still pending]
         // O(Δt/2) B(Δt/2) A(Δt), and zero the forces for the next
-        // evaluation: [dissipated energy, max squared displacement]
-        let [diss, max_d2] = par::chunked_reduce(
+        // evaluation: [dissipated (pending half), dissipated, max squared
+        // displacement]. The arithmetic is the same as with a separate
+        // `sync`, so results do not depend on when observers sync.
+        let pending = std::mem::take(&mut self.pending);
+        let [diss_b, diss, max_d2] = par::chunked_reduce(
             n,
             &mut self.scratch,
-            [0.0, 0.0],
-            |a, b| [a[0] + b[0], a[1].max(b[1])],
+            [0.0, 0.0, 0.0],
+            |a, b| [a[0] + b[0], a[1] + b[1], a[2].max(b[2])],
             |r| {
-                let (mut d, mut m) = (0.0, 0.0f64);
+                let (mut db, mut d, mut m) = (0.0, 0.0, 0.0f64);
                 for i in r {
                     // SAFETY: node i belongs to this chunk only.
                     let (xi, vi, fi) = unsafe { (x.get(i), v.get(i), f.get(i)) };
+                    if pending {
+                        let vv = *vi + *fi * (inv_m * hdt);
+                        let v2 = vv.length_squared();
+                        *vi = vv * decay;
+                        db += v2 - vi.length_squared();
+                    }
                     let v2 = vi.length_squared();
                     let mut vv = *vi * decay;
                     d += v2 - vv.length_squared();
@@ -214,9 +227,12 @@ impl Simulation {
                     *xi += dx;
                     *vi = vv;
                 }
-                [d * half_m, m]
+                [db * half_m, d * half_m, m]
             },
         );
+        if pending {
+            self.dissipated += diss_b;
+        }
         self.dissipated += diss;
         let moved = max_d2.sqrt();
         if !moved.is_finite() || !self.dissipated.is_finite() {
@@ -242,7 +258,33 @@ impl Simulation {
             c.advance(dt);
         }
         self.accumulate_forces();
-        // B(Δt/2) O(Δt/2)
+        // The closing B(Δt/2) O(Δt/2) is left pending: it is fused into the
+        // next step's first pass, or done by `sync` when an observer needs
+        // the velocities at the full step.
+        self.pending = true;
+        self.step += 1;
+        self.time += dt;
+        Ok(())
+    }
+
+    /// Set the confinement's protocol speed (m/s), e.g. 0 to hold a state.
+    pub fn set_confinement_speed(&mut self, speed: f64) {
+        if let Some(c) = self.confinement.as_mut() {
+            c.set_speed(speed);
+        }
+    }
+
+    /// Complete the pending half kick and damping of the last step, so that
+    /// `v` holds the velocities at the full step. Observers call this.
+    pub fn sync(&mut self) {
+        if !std::mem::take(&mut self.pending) {
+            return;
+        }
+        let hdt = 0.5 * self.dt;
+        let inv_m = 1.0 / self.mass;
+        let decay = (-0.5 * self.damping * self.dt).exp();
+        let half_m = 0.5 * self.mass;
+        let n = self.v.len();
         let (v, f) = (SharedMut::new(&mut self.v), &self.f);
         let diss = par::chunked_sum(n, &mut self.scratch1, |r| {
             let mut d = 0.0;
@@ -257,20 +299,16 @@ impl Simulation {
             d * half_m
         });
         self.dissipated += diss;
-        self.step += 1;
-        self.time += dt;
-        Ok(())
     }
 
-    /// Set the confinement's protocol speed (m/s), e.g. 0 to hold a state.
-    pub fn set_confinement_speed(&mut self, speed: f64) {
-        if let Some(c) = self.confinement.as_mut() {
-            c.set_speed(speed);
-        }
+    /// Whether `v` is at the full step (see [`Simulation::sync`]).
+    pub fn is_synced(&self) -> bool {
+        !self.pending
     }
 
     /// Kinetic energy ½ m Σ v² at the full step (J).
     pub fn kinetic_energy(&self) -> f64 {
+        assert!(!self.pending, "kinetic energy asked before Simulation::sync");
         0.5 * self.mass * self.v.iter().map(|v| v.length_squared()).sum::<f64>()
     }
 
