@@ -47,6 +47,8 @@ pub struct Config {
     pub confinement: ConfinementCfg,
     #[serde(default)]
     pub integrator: Integrator,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thermostat: Option<ThermostatCfg>,
     #[serde(default)]
     pub output: Output,
     #[serde(default)]
@@ -209,6 +211,73 @@ impl Default for Integrator {
     }
 }
 
+/// A temperature: a number is k_B T in joules; a string is a number and a
+/// unit: "0.5 kappa" (units of the bending modulus κ), "4e-21 J", "300 K".
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(untagged)]
+pub enum Temperature {
+    Joules(f64),
+    Text(String),
+}
+
+/// Boltzmann constant (J/K).
+pub const BOLTZMANN: f64 = 1.380_649e-23;
+
+impl Temperature {
+    /// k_B T in joules, given the bending modulus κ (J).
+    pub fn joules(&self, key: &str, kappa: f64) -> Result<f64, ConfigError> {
+        let allowed = "a number (k_B T in J) or a string \"<number> kappa\", \"<number> J\" or \"<number> K\", ≥ 0";
+        let v = match self {
+            Temperature::Joules(v) => *v,
+            Temperature::Text(s) => {
+                let mut it = s.split_whitespace();
+                let num: f64 = it
+                    .next()
+                    .and_then(|n| n.parse().ok())
+                    .ok_or_else(|| invalid(key, format!("\"{s}\""), allowed))?;
+                let unit = it.next().unwrap_or("");
+                if it.next().is_some() {
+                    return Err(invalid(key, format!("\"{s}\""), allowed));
+                }
+                match unit {
+                    "kappa" | "κ" => num * kappa,
+                    "J" | "" => num,
+                    "K" => num * BOLTZMANN,
+                    _ => return Err(invalid(key, format!("\"{s}\""), allowed)),
+                }
+            }
+        };
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(invalid(key, v, allowed))
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThermostatCfg {
+    /// Temperature of the bath at the start.
+    pub temperature: Temperature,
+    /// Temperature at the end of the run (linear ramp in steps); default: constant.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature_end: Option<Temperature>,
+    /// Seed of the random forces; default: sheet.seed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// gaussian | uniform (same variance; thesis §3.4)
+    #[serde(default = "default_noise")]
+    pub noise: String,
+    /// Viscosity η of the implicit solvent (Pa·s): sets γ = 3πηa/m (eq. 3.13)
+    /// instead of integrator.damping.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscosity: Option<f64>,
+}
+fn default_noise() -> String {
+    "gaussian".into()
+}
+
 #[derive(Clone, Debug, Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct Output {
@@ -266,6 +335,8 @@ pub struct Derived {
     pub stable_time_step: f64,
     pub time_step: f64,
     pub damping: f64,
+    /// Langevin bath, if any (k_B T in J).
+    pub thermostat: Option<crate::thermostat::Thermostat>,
     pub initial_radius: f64,
     pub final_radius: f64,
     pub shrink_speed: f64,
@@ -661,16 +732,44 @@ impl Config {
         if !(i.safety.is_finite() && i.safety > 0.0 && i.safety <= 1.0) {
             return Err(invalid("integrator.safety", i.safety, "must be in (0, 1]"));
         }
-        let dt = opt_positive("integrator.time_step", i.time_step)?.unwrap_or(i.safety * dt_stable);
+        // Thermal motion must stay resolved too: an 8σ thermal speed (never seen
+        // in 10¹³ node-steps) may move a
+        // node at most 0.1 h per step (thesis §3.5: hot runs need shorter steps).
+        let kt_max = match &self.thermostat {
+            Some(t) => {
+                let a = t.temperature.joules("thermostat.temperature", kappa)?;
+                let b = match &t.temperature_end {
+                    Some(e) => e.joules("thermostat.temperature_end", kappa)?,
+                    None => a,
+                };
+                a.max(b)
+            }
+            None => 0.0,
+        };
+        let dt_thermal = if kt_max > 0.0 {
+            0.1 * h / (8.0 * (kt_max / mass).sqrt())
+        } else {
+            f64::INFINITY
+        };
+        let dt = opt_positive("integrator.time_step", i.time_step)?.unwrap_or((i.safety * dt_stable).min(dt_thermal));
         if dt > dt_stable {
             warnings.push(format!(
                 "integrator.time_step = {dt:.3e} s exceeds the stability limit {dt_stable:.3e} s: the run will blow up"
             ));
         }
-        let damping = match i.damping {
-            None => 1e-3 * (k / mass).sqrt(),
-            Some(g) if g.is_finite() && g >= 0.0 => g,
-            Some(g) => return Err(invalid("integrator.damping", g, "must be a finite rate ≥ 0 (1/s)")),
+        let viscosity = self.thermostat.as_ref().and_then(|t| t.viscosity);
+        if viscosity.is_some() && i.damping.is_some() {
+            return Err(invalid(
+                "thermostat.viscosity",
+                viscosity.unwrap(),
+                "give either thermostat.viscosity or integrator.damping, not both",
+            ));
+        }
+        let damping = match (i.damping, viscosity) {
+            (_, Some(eta)) => 3.0 * std::f64::consts::PI * positive("thermostat.viscosity", eta)? * a / mass,
+            (None, None) => 1e-3 * (k / mass).sqrt(),
+            (Some(g), None) if g.is_finite() && g >= 0.0 => g,
+            (Some(g), None) => return Err(invalid("integrator.damping", g, "must be a finite rate ≥ 0 (1/s)")),
         };
         if damping * dt > 0.5 {
             return Err(invalid(
@@ -737,6 +836,41 @@ impl Config {
         if self.output.checkpoint_interval == Some(0) {
             return Err(invalid("output.checkpoint_interval", 0, "must be ≥ 1 step"));
         }
+        let thermostat = match &self.thermostat {
+            None => None,
+            Some(t) => {
+                let kt_start = t.temperature.joules("thermostat.temperature", kappa)?;
+                let kt_end = match &t.temperature_end {
+                    Some(e) => e.joules("thermostat.temperature_end", kappa)?,
+                    None => kt_start,
+                };
+                let uniform = match t.noise.as_str() {
+                    "gaussian" => false,
+                    "uniform" => true,
+                    other => {
+                        return Err(invalid(
+                            "thermostat.noise",
+                            format!("\"{other}\""),
+                            "\"gaussian\" or \"uniform\"",
+                        ));
+                    }
+                };
+                if damping <= 0.0 {
+                    return Err(invalid(
+                        "integrator.damping",
+                        damping,
+                        "a thermostat needs a friction γ > 0",
+                    ));
+                }
+                Some(crate::thermostat::Thermostat {
+                    kt_start,
+                    kt_end,
+                    ramp_steps: if kt_end != kt_start { steps } else { 0 },
+                    seed: t.seed.unwrap_or(s.seed),
+                    uniform,
+                })
+            }
+        };
         let snapshots_planned = if self.output.snapshots { steps / snap + 2 } else { 0 };
         // Memory: state + topology + contact lists (about 12 candidates per node when crumpled).
         let per_node = 4 * 24 + 3 * 16 + 3 * 32 + 6 * 4 + if kc > 0.0 { 24 + 8 + 12 * 4 + 40 } else { 0 };
@@ -763,6 +897,7 @@ impl Config {
             stable_time_step: dt_stable,
             time_step: dt,
             damping,
+            thermostat,
             initial_radius: r0,
             final_radius: r_final,
             shrink_speed: speed,

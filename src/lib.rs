@@ -27,6 +27,7 @@ pub mod run;
 pub mod setup;
 pub mod sim;
 pub mod theory;
+pub mod thermostat;
 pub mod topology;
 
 /// Version string recorded in every run folder.

@@ -115,7 +115,7 @@ pub fn resolved_toml(cfg: &Config, d: &Derived) -> String {
     s
 }
 
-const HEADER: &str = "step,time,radius_ratio,volume_fraction,stretching,bending,contact,wall,kinetic,total,work,dissipated,balance_error,pressure,force,contacts,wall_contacts,candidates,rebuilds,radius_of_gyration";
+const HEADER: &str = "step,time,radius_ratio,volume_fraction,stretching,bending,contact,wall,kinetic,total,work,dissipated,balance_error,pressure,force,contacts,wall_contacts,candidates,rebuilds,radius_of_gyration,kinetic_temperature,bath_temperature";
 
 struct Observer {
     dir: PathBuf,
@@ -166,14 +166,16 @@ impl Observer {
         use std::fmt::Write as _;
         writeln!(
             self.csv,
-            "{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{}",
             s.step,
             cols.join(","),
             cs.contacts,
             obs.wall_contacts,
             cs.candidates,
             cs.rebuilds,
-            fmt_f64(s.radius_of_gyration())
+            fmt_f64(s.radius_of_gyration()),
+            fmt_f64(s.kinetic_temperature()),
+            fmt_f64(s.thermostat.map(|t| t.kt(s.step)).unwrap_or(0.0))
         )
         .expect("writing to a String");
         Ok(())

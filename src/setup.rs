@@ -44,7 +44,7 @@ pub fn build(cfg: &Config, d: &Derived) -> Simulation {
         ))),
         _ => None,
     };
-    Simulation::new(
+    let mut sim = Simulation::new(
         topo,
         x0,
         x,
@@ -55,5 +55,7 @@ pub fn build(cfg: &Config, d: &Derived) -> Simulation {
         elastic,
         contact,
         confinement,
-    )
+    );
+    sim.thermostat = d.thermostat;
+    sim
 }

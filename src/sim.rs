@@ -100,9 +100,13 @@ pub struct Simulation {
     pub time: f64,
     /// Work done on the sheet by the confinement, integrated (J).
     pub work: f64,
-    /// Energy removed by damping, integrated (J).
+    /// Energy removed by damping, integrated (J); with a thermostat, the net
+    /// energy given to the heat bath (friction minus random kicks).
     pub dissipated: f64,
     pub energies: Energies,
+    /// Langevin heat bath acting in the damping substeps (None: plain
+    /// viscous damping, i.e. zero temperature).
+    pub thermostat: Option<crate::thermostat::Thermostat>,
     scratch: Vec<[f64; 3]>,
     scratch1: Vec<f64>,
     /// The closing half kick and damping of the last step are not done yet.
@@ -142,6 +146,7 @@ impl Simulation {
             work: 0.0,
             dissipated: 0.0,
             energies: Energies::default(),
+            thermostat: None,
             scratch: vec![[0.0; 3]; par::chunks_for(n)],
             scratch1: vec![0.0; par::chunks_for(n)],
             pending: false,
@@ -201,6 +206,18 @@ impl Simulation {
         // displacement]. The arithmetic is the same as with a separate
         // `sync`, so results do not depend on when observers sync.
         let pending = std::mem::take(&mut self.pending);
+        // Langevin noise amplitudes √((1 − c²) k_BT/m) of the pending closing
+        // half step (of step − 1) and of this step's opening half step.
+        let th = self.thermostat;
+        let noise = |step: u64| {
+            th.map(|t| ((1.0 - decay * decay) * t.kt(step) * inv_m).sqrt())
+                .unwrap_or(0.0)
+        };
+        let (sig_b, key_b) = (
+            noise(self.step.wrapping_sub(1)),
+            th.map(|t| t.key(self.step.wrapping_sub(1), 1)).unwrap_or(0),
+        );
+        let (sig_a, key_a) = (noise(self.step), th.map(|t| t.key(self.step, 0)).unwrap_or(0));
         let [diss_b, diss, max_d2] = par::chunked_reduce(
             n,
             &mut self.scratch,
@@ -215,10 +232,16 @@ impl Simulation {
                         let vv = *vi + *fi * (inv_m * hdt);
                         let v2 = vv.length_squared();
                         *vi = vv * decay;
+                        if let Some(t) = &th {
+                            *vi += DVec3::from_array(t.xi(key_b, i)) * sig_b;
+                        }
                         db += v2 - vi.length_squared();
                     }
                     let v2 = vi.length_squared();
                     let mut vv = *vi * decay;
+                    if let Some(t) = &th {
+                        vv += DVec3::from_array(t.xi(key_a, i)) * sig_a;
+                    }
                     d += v2 - vv.length_squared();
                     vv += *fi * (inv_m * hdt);
                     *fi = DVec3::ZERO;
@@ -285,6 +308,12 @@ impl Simulation {
         let decay = (-0.5 * self.damping * self.dt).exp();
         let half_m = 0.5 * self.mass;
         let n = self.v.len();
+        let th = self.thermostat;
+        let prev = self.step.wrapping_sub(1);
+        let sig = th
+            .map(|t| ((1.0 - decay * decay) * t.kt(prev) * inv_m).sqrt())
+            .unwrap_or(0.0);
+        let key = th.map(|t| t.key(prev, 1)).unwrap_or(0);
         let (v, f) = (SharedMut::new(&mut self.v), &self.f);
         let diss = par::chunked_sum(n, &mut self.scratch1, |r| {
             let mut d = 0.0;
@@ -294,6 +323,9 @@ impl Simulation {
                 let vv = *vi + f[i] * (inv_m * hdt);
                 let v2 = vv.length_squared();
                 *vi = vv * decay;
+                if let Some(t) = &th {
+                    *vi += DVec3::from_array(t.xi(key, i)) * sig;
+                }
                 d += v2 - vi.length_squared();
             }
             d * half_m
@@ -334,6 +366,11 @@ impl Simulation {
 
     pub fn confinement_obs(&self) -> Option<ConfinementObs> {
         self.confinement.as_ref().map(|c| c.observables())
+    }
+
+    /// Kinetic temperature k_B T_kin = m Σ|v|² / (3N) (J).
+    pub fn kinetic_temperature(&self) -> f64 {
+        2.0 * self.kinetic_energy() / (3.0 * self.nodes() as f64)
     }
 
     /// Radius of gyration, Rg² = Σ|r − r̄|²/N (m).

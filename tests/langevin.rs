@@ -1,0 +1,181 @@
+//! Langevin dynamics (thesis §3.4): equipartition, a harmonic system with
+//! known stiffness, and determinism of the random forces.
+
+use crumple::config::Config;
+use crumple::forces::{EnergyKind, ForceTerm};
+use crumple::sim::Simulation;
+use crumple::thermostat::Thermostat;
+use glam::DVec3;
+
+fn free_sheet(noise: &str, seed: u64, across: u32) -> Config {
+    Config::from_toml(&format!(
+        r#"
+[material]
+youngs_modulus = 1e9
+thickness = 1e-4
+density = 1000.0
+[sheet]
+shape = "hexagon"
+diagonal = {d:e}
+nodes_across = {across}
+[contacts]
+kind = "none"
+[confinement]
+kind = "none"
+[integrator]
+damping = 2e5
+[thermostat]
+temperature = "0.1 kappa"
+noise = "{noise}"
+seed = {seed}
+[output]
+snapshots = false
+[run]
+max_steps = 1000000
+"#,
+        d = 1e-4 * (across - 1) as f64
+    ))
+    .unwrap()
+}
+
+/// Time averages over `samples` full steps after `burn` steps: (mean
+/// kinetic temperature, variance of the velocity components) in units of
+/// k_BT and k_BT/m.
+fn equipartition(noise: &str) -> (f64, f64) {
+    let cfg = free_sheet(noise, 11, 25);
+    let d = cfg.derive().unwrap();
+    let kt = d.thermostat.unwrap().kt_start;
+    let mut sim = crumple::setup::build(&cfg, &d);
+    let (burn, samples, every) = (4000, 400, 10);
+    for _ in 0..burn {
+        sim.step().unwrap();
+    }
+    let (mut tk, mut var, mut n) = (0.0, 0.0, 0.0);
+    for _ in 0..samples {
+        for _ in 0..every {
+            sim.step().unwrap();
+        }
+        sim.sync();
+        tk += sim.kinetic_temperature();
+        let mean = sim.v.iter().copied().sum::<DVec3>() / sim.nodes() as f64;
+        var += sim.v.iter().map(|v| (*v - mean).length_squared()).sum::<f64>() / (3.0 * sim.nodes() as f64);
+        n += 1.0;
+    }
+    (tk / n / kt, var / n / (kt / sim.mass))
+}
+
+#[test]
+fn a_free_sheet_has_the_bath_temperature_gaussian_and_uniform_noise() {
+    for noise in ["gaussian", "uniform"] {
+        let (t, var) = equipartition(noise);
+        eprintln!("{noise}: ⟨T_kin⟩/T = {t:.4}, ⟨v²⟩/(kT/m) = {var:.4}");
+        assert!((t - 1.0).abs() < 0.02, "{noise}: kinetic temperature {t} T");
+        assert!((var - 1.0).abs() < 0.02, "{noise}: velocity variance {var} kT/m");
+    }
+}
+
+/// Each node tethered harmonically to its reference position.
+struct Tethers {
+    x0: Vec<DVec3>,
+    k: f64,
+}
+
+impl ForceTerm for Tethers {
+    fn name(&self) -> &'static str {
+        "tethers"
+    }
+    fn kind(&self) -> EnergyKind {
+        EnergyKind::Stretching
+    }
+    fn add_forces(&mut self, x: &[DVec3], f: &mut [DVec3]) -> f64 {
+        let mut e = 0.0;
+        for ((xi, x0), fi) in x.iter().zip(&self.x0).zip(f.iter_mut()) {
+            let d = *xi - *x0;
+            *fi -= d * self.k;
+            e += 0.5 * self.k * d.length_squared();
+        }
+        e
+    }
+    fn energy(&self, x: &[DVec3]) -> f64 {
+        x.iter()
+            .zip(&self.x0)
+            .map(|(a, b)| 0.5 * self.k * (*a - *b).length_squared())
+            .sum()
+    }
+    fn node_energies(&self, x: &[DVec3], out: &mut [f64]) {
+        for ((a, b), o) in x.iter().zip(&self.x0).zip(out.iter_mut()) {
+            *o += 0.5 * self.k * (*a - *b).length_squared();
+        }
+    }
+}
+
+#[test]
+fn harmonic_tethers_have_the_equipartition_potential_energy() {
+    let n = 600;
+    let x0: Vec<DVec3> = (0..n).map(|i| DVec3::new(i as f64, 0.0, 0.0)).collect();
+    let topo = crumple::topology::Topology::build(n, &[]).unwrap();
+    let (m, k, kt) = (2.0, 50.0, 0.3);
+    let omega = (k / m as f64).sqrt();
+    let dt = 0.05 / omega; // ωΔt = 0.05: the OBABO sampling error is O((ωΔt)²)
+    let mut sim = Simulation::new(
+        topo,
+        x0.clone(),
+        x0.clone(),
+        m,
+        dt,
+        0.5 * omega,
+        1.0,
+        vec![Box::new(Tethers { x0, k })],
+        None,
+        None,
+    );
+    sim.thermostat = Some(Thermostat {
+        kt_start: kt,
+        kt_end: kt,
+        ramp_steps: 0,
+        seed: 5,
+        uniform: false,
+    });
+    for _ in 0..2000 {
+        sim.step().unwrap();
+    }
+    let (mut pe, mut cnt) = (0.0, 0.0);
+    for _ in 0..3000 {
+        for _ in 0..5 {
+            sim.step().unwrap();
+        }
+        pe += sim.energies.stretching;
+        cnt += 1.0;
+    }
+    let ratio = pe / cnt / (1.5 * n as f64 * kt);
+    eprintln!("tethers: ⟨V⟩ / (3N kT/2) = {ratio:.4}");
+    assert!((ratio - 1.0).abs() < 0.03, "potential energy ratio {ratio}");
+}
+
+#[test]
+fn langevin_runs_are_thread_count_independent_and_seed_dependent() {
+    let run = |seed: u64, threads: usize| -> Vec<DVec3> {
+        let cfg = free_sheet("gaussian", seed, 60);
+        let d = cfg.derive().unwrap();
+        assert!(d.nodes > 2 * crumple::par::CHUNK);
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut sim = crumple::setup::build(&cfg, &d);
+            for _ in 0..300 {
+                sim.step().unwrap();
+            }
+            sim.sync();
+            let mut out = sim.x.clone();
+            out.extend_from_slice(&sim.v);
+            out
+        })
+    };
+    let a = run(1, 1);
+    let b = run(1, 2);
+    assert!(
+        a.iter()
+            .zip(&b)
+            .all(|(p, q)| p.to_array().map(f64::to_bits) == q.to_array().map(f64::to_bits))
+    );
+    assert!(a != run(2, 2), "different seeds gave the same trajectory");
+}
