@@ -758,10 +758,10 @@ impl Config {
             ));
         }
         let viscosity = self.thermostat.as_ref().and_then(|t| t.viscosity);
-        if viscosity.is_some() && i.damping.is_some() {
+        if let (Some(eta), Some(_)) = (viscosity, i.damping) {
             return Err(invalid(
                 "thermostat.viscosity",
-                viscosity.unwrap(),
+                eta,
                 "give either thermostat.viscosity or integrator.damping, not both",
             ));
         }
