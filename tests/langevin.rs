@@ -114,7 +114,7 @@ fn harmonic_tethers_have_the_equipartition_potential_energy() {
     let n = 600;
     let x0: Vec<DVec3> = (0..n).map(|i| DVec3::new(i as f64, 0.0, 0.0)).collect();
     let topo = crumple::topology::Topology::build(n, &[]).unwrap();
-    let (m, k, kt) = (2.0, 50.0, 0.3);
+    let (m, k, kt): (f64, f64, f64) = (2.0, 50.0, 0.3);
     let omega = (k / m).sqrt();
     let dt = 0.05 / omega; // ωΔt = 0.05: the OBABO sampling error is O((ωΔt)²)
     let mut sim = Simulation::new(
