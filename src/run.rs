@@ -685,6 +685,23 @@ pub fn check_report(cfg: &Config, d: &Derived) -> String {
         "estimated memory",
         format!("{:.1} MiB", d.estimated_memory_bytes as f64 / (1 << 20) as f64),
     );
+    let need = planned_output_bytes(cfg, d);
+    line("planned output size", format!("{:.1} MiB", need as f64 / (1 << 20) as f64));
+    if let Some(kt) = d.thermostat {
+        line(
+            "bath temperature k_BT",
+            format!("{:.4e} J → {:.4e} J ({:.3} κ → {:.3} κ)", kt.kt_start, kt.kt_end, kt.kt_start / d.bending_modulus, kt.kt_end / d.bending_modulus),
+        );
+    }
+    if let Some(free) = available_bytes(Path::new("."))
+        && free < need
+    {
+        s.push_str(&format!(
+            "warning: the planned outputs need about {:.1} MiB but only {:.1} MiB are free here\n",
+            need as f64 / 1048576.0,
+            free as f64 / 1048576.0
+        ));
+    }
     for w in &d.warnings {
         s.push_str(&format!("warning: {w}\n"));
     }
