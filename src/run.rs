@@ -686,11 +686,20 @@ pub fn check_report(cfg: &Config, d: &Derived) -> String {
         format!("{:.1} MiB", d.estimated_memory_bytes as f64 / (1 << 20) as f64),
     );
     let need = planned_output_bytes(cfg, d);
-    line("planned output size", format!("{:.1} MiB", need as f64 / (1 << 20) as f64));
+    line(
+        "planned output size",
+        format!("{:.1} MiB", need as f64 / (1 << 20) as f64),
+    );
     if let Some(kt) = d.thermostat {
         line(
             "bath temperature k_BT",
-            format!("{:.4e} J → {:.4e} J ({:.3} κ → {:.3} κ)", kt.kt_start, kt.kt_end, kt.kt_start / d.bending_modulus, kt.kt_end / d.bending_modulus),
+            format!(
+                "{:.4e} J → {:.4e} J ({:.3} κ → {:.3} κ)",
+                kt.kt_start,
+                kt.kt_end,
+                kt.kt_start / d.bending_modulus,
+                kt.kt_end / d.bending_modulus
+            ),
         );
     }
     if let Some(free) = available_bytes(Path::new("."))

@@ -214,10 +214,15 @@ fn the_default_run_completes_and_its_files_are_read_back_independently() {
 #[test]
 fn check_warns_when_the_planned_outputs_exceed_the_free_disk() {
     let cfg = variant("disk", "# snapshot_interval = 5000", "snapshot_interval = 1 #");
-    let text = std::fs::read_to_string(&cfg).unwrap().replacen("# max_steps = 1000000", "max_steps = 1000000000", 1);
+    let text = std::fs::read_to_string(&cfg)
+        .unwrap()
+        .replacen("# max_steps = 1000000", "max_steps = 1000000000", 1);
     std::fs::write(&cfg, text).unwrap();
     let out = bin().arg("check").arg(&cfg).output().unwrap();
     assert!(out.status.success());
     let s = String::from_utf8_lossy(&out.stdout);
-    assert!(s.contains("planned output size") && s.contains("warning: the planned outputs need"), "{s}");
+    assert!(
+        s.contains("planned output size") && s.contains("warning: the planned outputs need"),
+        "{s}"
+    );
 }

@@ -4,6 +4,7 @@
 //! lists up to date (`update`), rebuilding them only when the largest node
 //! displacement since the last build exceeds half the skin.
 
+pub mod geometry;
 pub mod grid;
 pub mod spheres;
 
