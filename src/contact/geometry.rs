@@ -50,7 +50,9 @@ pub fn point_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (DVec3, [f64; 3
     }
     let denom = va + vb + vc;
     let area2 = ab.cross(ac).length_squared();
-    if !(denom > 1e-14 * area2.sqrt() * (ab.length_squared() + ac.length_squared())) || area2 == 0.0 {
+    let tiny = 1e-14 * area2.sqrt() * (ab.length_squared() + ac.length_squared());
+    // NaN-safe: a NaN denominator also takes the degenerate path.
+    if denom.partial_cmp(&tiny) != Some(std::cmp::Ordering::Greater) || area2 == 0.0 {
         // (Nearly) degenerate triangle: the best of its three edges.
         return degenerate_triangle(p, a, b, c);
     }
