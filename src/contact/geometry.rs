@@ -227,3 +227,118 @@ mod tests {
         }
     }
 }
+
+/// Repulsive contact of a point with a triangle: E = k (σ − r)²/2 when the
+/// distance r from p to its closest point on the triangle is below σ.
+/// Returns E and the forces on (p, a, b, c): F_p = k (σ − r) n̂ with n̂ from
+/// the closest point to p, and −w_i F_p on the corners (eq. 3.10). These
+/// are the exact gradient: the closest point minimises the distance, so its
+/// own variation does not enter at first order.
+pub fn point_triangle_repulsion(p: DVec3, a: DVec3, b: DVec3, c: DVec3, sigma: f64, k: f64) -> (f64, [DVec3; 4]) {
+    let (q, w) = point_triangle(p, a, b, c);
+    let d = p - q;
+    let r = d.length();
+    if r >= sigma || r == 0.0 {
+        return (0.0, [DVec3::ZERO; 4]);
+    }
+    let depth = sigma - r;
+    let fp = d * (k * depth / r);
+    (0.5 * k * depth * depth, [fp, -fp * w[0], -fp * w[1], -fp * w[2]])
+}
+
+/// Repulsive contact of two edges, E = k (σ − r)²/2 for the distance r of
+/// their closest points below σ; forces on (p1, q1, p2, q2) spread by the
+/// segment parameters.
+pub fn edge_edge_repulsion(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3, sigma: f64, k: f64) -> (f64, [DVec3; 4]) {
+    let (s, t, c1, c2) = segment_segment(p1, q1, p2, q2);
+    let d = c1 - c2;
+    let r = d.length();
+    if r >= sigma || r == 0.0 {
+        return (0.0, [DVec3::ZERO; 4]);
+    }
+    let depth = sigma - r;
+    let f = d * (k * depth / r);
+    (0.5 * k * depth * depth, [f * (1.0 - s), f * s, -f * (1.0 - t), -f * t])
+}
+
+#[cfg(test)]
+mod pair_tests {
+    use super::*;
+    use crate::lattice::keyed_uniform;
+
+    type Pair = fn(DVec3, DVec3, DVec3, DVec3, f64, f64) -> (f64, [DVec3; 4]);
+
+    fn fd_check(f: Pair, x: [DVec3; 4], sigma: f64) -> Option<f64> {
+        let k = 3.0;
+        let (e, g) = f(x[0], x[1], x[2], x[3], sigma, k);
+        if e == 0.0 {
+            return None;
+        }
+        let fsum: DVec3 = g.iter().copied().sum();
+        let torque: DVec3 = x.iter().zip(&g).map(|(p, f)| p.cross(*f)).sum();
+        let scale = g.iter().map(|v| v.length()).fold(0.0, f64::max);
+        assert!(
+            fsum.length() < 1e-12 * scale && torque.length() < 1e-10 * scale,
+            "forces or torques do not balance"
+        );
+        let h = 1e-7;
+        let mut worst: f64 = 0.0;
+        for n in 0..4 {
+            for c in 0..3 {
+                let mut xp = x;
+                xp[n][c] += h;
+                let mut xm = x;
+                xm[n][c] -= h;
+                let ep = f(xp[0], xp[1], xp[2], xp[3], sigma, k).0;
+                let em = f(xm[0], xm[1], xm[2], xm[3], sigma, k).0;
+                worst = worst.max((-(ep - em) / (2.0 * h) - g[n][c]).abs() / scale);
+            }
+        }
+        Some(worst)
+    }
+
+    fn rv(seed: u64, i: u64) -> DVec3 {
+        DVec3::new(
+            keyed_uniform(seed, 3 * i, 7),
+            keyed_uniform(seed, 3 * i + 1, 7),
+            keyed_uniform(seed, 3 * i + 2, 7),
+        )
+    }
+
+    #[test]
+    fn point_triangle_and_edge_edge_forces_are_exact_gradients() {
+        for (name, f) in [
+            ("point-triangle", point_triangle_repulsion as Pair),
+            ("edge-edge", edge_edge_repulsion as Pair),
+        ] {
+            let mut checked = 0;
+            for k in 0..400u64 {
+                let x = [rv(k, 0), rv(k, 1), rv(k, 2), rv(k, 3)];
+                if let Some(err) = fd_check(f, x, 0.8) {
+                    assert!(err < 1e-5, "{name} case {k}: relative error {err}");
+                    checked += 1;
+                }
+            }
+            assert!(checked > 50, "{name}: only {checked} configurations in contact");
+        }
+        // Degenerate neighbourhoods: point near a triangle edge and vertex,
+        // parallel edges.
+        let (a, b, c) = (DVec3::ZERO, DVec3::X, DVec3::Y);
+        for p in [
+            DVec3::new(0.5, -0.1, 0.2),
+            DVec3::new(-0.1, -0.1, 0.1),
+            DVec3::new(0.3, 0.3, 0.05),
+        ] {
+            let err = fd_check(point_triangle_repulsion, [p, a, b, c], 0.5).unwrap();
+            assert!(err < 1e-5, "point at {p}: {err}");
+        }
+        let up = DVec3::new(0.0, 0.2, 0.1);
+        let err = fd_check(
+            edge_edge_repulsion,
+            [a, b, up + DVec3::X * 0.3, up + DVec3::X * 1.7],
+            0.5,
+        )
+        .unwrap();
+        assert!(err < 1e-4, "parallel edges: {err}");
+    }
+}
