@@ -54,24 +54,28 @@ pub fn square_config(nodes: usize, contacts: bool, shrink: Option<f64>, stop_phi
 }
 
 fn cache_path(nodes: usize) -> PathBuf {
-    PathBuf::from("target/bench-cache").join(format!("crumpled_{nodes}_v3.bin"))
+    PathBuf::from("target/bench-cache").join(format!("crumpled_{nodes}_v4.bin"))
 }
 
-/// Positions of a sheet crumpled to Φ ≈ 0.3, from the cache or made now.
-fn crumpled_positions(nodes: usize, quiet: bool) -> Vec<DVec3> {
+/// A sheet crumpled to Φ ≈ 0.3, from the cache or made now: positions and
+/// the shell (centre, radius) holding it.
+fn crumpled_positions(nodes: usize, quiet: bool) -> (Vec<DVec3>, DVec3, f64) {
     let path = cache_path(nodes);
     if let Ok(bytes) = std::fs::read(&path) {
         let v: Vec<f64> = bytes
             .chunks_exact(8)
             .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
             .collect();
-        let pos: Vec<DVec3> = v.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect();
         let n = square_config(nodes, true, None, None)
             .derive()
             .map(|d| d.nodes)
             .unwrap_or(0);
-        if pos.len() == n {
-            return pos;
+        if v.len() == 3 * n + 4 {
+            let pos: Vec<DVec3> = v[..3 * n]
+                .chunks_exact(3)
+                .map(|c| DVec3::new(c[0], c[1], c[2]))
+                .collect();
+            return (pos, DVec3::new(v[3 * n], v[3 * n + 1], v[3 * n + 2]), v[3 * n + 3]);
         }
     }
     // Shrink at 40% of the largest allowed speed (faster ones outrun large sheets).
@@ -104,22 +108,22 @@ fn crumpled_positions(nodes: usize, quiet: bool) -> Vec<DVec3> {
         }
     }
     // Let the crumpled sheet settle at fixed radius, so the benchmark sees a
-    // crumpled state rather than the transient of the fast compression.
+    // crumpled state held at Φ = 0.3 rather than the transient of the fast
+    // compression.
     sim.set_confinement_speed(0.0);
-    for _ in 0..3000 {
+    for _ in 0..10_000 {
         if let Err(e) = sim.step() {
             panic!("bench preparation blew up while settling: {e}");
         }
     }
-    let bytes: Vec<u8> = sim
-        .x
-        .iter()
-        .flat_map(|p| p.to_array())
-        .flat_map(|x| x.to_le_bytes())
-        .collect();
+    let shell = sim.confinement.as_ref().map(|c| c.save_state()).unwrap_or_default();
+    let (center, radius) = (DVec3::new(shell[0], shell[1], shell[2]), shell[3]);
+    let mut vals: Vec<f64> = sim.x.iter().flat_map(|p| p.to_array()).collect();
+    vals.extend_from_slice(&[center.x, center.y, center.z, radius]);
+    let bytes: Vec<u8> = vals.iter().flat_map(|x| x.to_le_bytes()).collect();
     let _ = std::fs::create_dir_all(path.parent().unwrap());
     let _ = std::fs::write(&path, bytes);
-    sim.x
+    (sim.x, center, radius)
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -176,20 +180,18 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases:
                 cfg
             };
             let d = cfg.derive().expect("bench config");
-            let x_start = if contacts {
+            let start = if contacts {
                 Some(crumpled_positions(nodes, false))
             } else {
                 None
             };
             for &t in threads {
                 let mut sim = setup::build(&cfg, &d);
-                if let Some(x) = &x_start {
+                if let Some((x, center, radius)) = &start {
                     sim.x.clone_from(x);
                     if let Some(c) = sim.confinement.as_mut() {
-                        // Shell just around the crumpled sheet.
-                        let center = x.iter().copied().sum::<DVec3>() / x.len() as f64;
-                        let r = x.iter().map(|p| (*p - center).length()).fold(0.0, f64::max);
-                        c.reset_sphere(center, r);
+                        // The shell that holds the crumpled sheet at Φ = 0.3.
+                        c.reset_sphere(*center, *radius);
                     }
                     sim.compute_forces();
                 }

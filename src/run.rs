@@ -209,6 +209,11 @@ impl Observer {
     }
 
     fn snapshot(&mut self, s: &Simulation) -> Result<(), RunError> {
+        let name = format!("snapshots/snap_{:09}.vtu", s.step);
+        self.snapshot_as(s, name)
+    }
+
+    fn snapshot_as(&mut self, s: &Simulation, name: String) -> Result<(), RunError> {
         self.flush()?;
         if !self.snapshots {
             return Ok(());
@@ -236,7 +241,6 @@ impl Observer {
                 vtk::Field::Scalar("bending_energy_density", &bend),
             ],
         );
-        let name = format!("snapshots/snap_{:09}.vtu", s.step);
         let path = self.dir.join(&name);
         output::write_atomic(&path, doc.as_bytes()).map_err(io(&path))?;
         self.pvd.push((s.time, name));
@@ -439,18 +443,37 @@ fn drive(
     let start = Instant::now();
     let status;
     let step0 = sim.step;
+    // The last state that passed the health checks, written as a snapshot
+    // if the run blows up.
+    let mut last_good = (sim.step, sim.time, sim.x.clone(), sim.v.clone());
     loop {
-        if let Err(e) = sim.step().and_then(|_| {
+        let checked = sim.step().and_then(|_| {
             if sim.step.is_multiple_of(d.timeseries_interval) {
                 sim.sync();
-                sim.check_health(cfg.material.thickness.max(d.lattice_constant), obs.e0)
-            } else {
-                Ok(())
+                sim.check_health(cfg.material.thickness.max(d.lattice_constant), obs.e0)?;
+                last_good.0 = sim.step;
+                last_good.1 = sim.time;
+                last_good.2.clone_from(&sim.x);
+                last_good.3.clone_from(&sim.v);
             }
-        }) {
+            Ok(())
+        });
+        if let Err(e) = checked {
             sim.sync();
             obs.row(&sim)?;
             obs.flush()?;
+            // Snapshot of the last good state.
+            let (step, time) = (sim.step, sim.time);
+            sim.x.clone_from(&last_good.2);
+            sim.v.clone_from(&last_good.3);
+            sim.step = last_good.0;
+            sim.time = last_good.1;
+            sim.compute_forces();
+            if cfg.output.snapshots {
+                obs.snapshot_as(&sim, format!("snapshots/last_good_{:09}.vtu", last_good.0))?;
+            }
+            sim.step = step;
+            sim.time = time;
             progress.finish();
             let summary = make_summary(&sim, &obs, d, start, step0, "blown_up".into(), Some(e.to_string()));
             write_summary(&dir, &summary)?;

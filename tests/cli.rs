@@ -144,6 +144,39 @@ fn a_time_step_ten_times_too_large_stops_with_a_diagnosis() {
     assert!(err.contains("time step"), "no diagnosis: {err}");
     let summary = std::fs::read_to_string(d.join("summary.json")).unwrap();
     assert!(summary.contains("blown_up"));
+    let last_good = std::fs::read_dir(d.join("snapshots"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with("last_good_")
+        })
+        .count();
+    assert_eq!(last_good, 1, "no snapshot of the last good state");
+    let _ = std::fs::remove_dir_all(d);
+}
+
+#[test]
+fn a_wall_too_soft_to_hold_the_sheet_stops_with_an_escape_diagnosis() {
+    let cfg = variant(
+        "escape",
+        "# stiffness = 1.0e5         # wall stiffness",
+        "stiffness = 1.0e-2 # wall stiffness",
+    );
+    let d = tmp("escape");
+    let out = bin()
+        .args(["run", "--quiet", cfg.to_str().unwrap(), "-o"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "stderr: {err}");
+    assert!(
+        err.contains("outside the confining shell") && err.contains("confinement.stiffness"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(d);
 }
 
