@@ -19,8 +19,12 @@ use glam::DVec3;
 use std::collections::HashMap;
 
 pub struct SeungSheet {
-    triangles: Vec<[u32; 3]>,
-    /// Unit normal and 1/|N| per triangle, refreshed every evaluation.
+    /// Triangles each block needs, block after block (a triangle shared by
+    /// two blocks appears in both), and where each block's list starts.
+    block_tris: Vec<[u32; 3]>,
+    block_tri_start: Vec<usize>,
+    /// Unit normal and 1/|N| of each entry of `block_tris`, refreshed by
+    /// its block just before the block's hinges use them (in cache).
     normals: Vec<DVec3>,
     inv_area2: Vec<f64>,
     /// Hinge nodes, its two triangles, and the rest length of its edge.
@@ -49,10 +53,25 @@ impl SeungSheet {
         let block_nodes = (2 * bandwidth(&topo.hinges) + 2).max(256);
         let (perm, blocks) = block_color(&topo.hinges, block_nodes);
         let hinges: Vec<[u32; 4]> = perm.iter().map(|&e| topo.hinges[e]).collect();
-        let hinge_tris = hinges
+        let global_tris: Vec<[u32; 2]> = hinges
             .iter()
             .map(|h| [tri_of[&(h[0], h[1])], tri_of[&(h[1], h[0])]])
             .collect();
+        // Per-block triangle lists; hinges refer to their block's entries.
+        let mut block_tris = Vec::new();
+        let mut block_tri_start = vec![0];
+        let mut hinge_tris = vec![[0u32; 2]; hinges.len()];
+        for range in &blocks.blocks {
+            let mut ids: Vec<u32> = global_tris[range.clone()].iter().flatten().copied().collect();
+            ids.sort_unstable();
+            ids.dedup();
+            let base = block_tris.len();
+            for h in range.clone() {
+                hinge_tris[h] = global_tris[h].map(|t| (base + ids.binary_search(&t).unwrap()) as u32);
+            }
+            block_tris.extend(ids.iter().map(|&t| topo.triangles[t as usize]));
+            block_tri_start.push(block_tris.len());
+        }
         let rest = |i: u32, j: u32| (x0[j as usize] - x0[i as usize]).length();
         let hinge_rest = hinges.iter().map(|h| rest(h[0], h[1])).collect();
         let interior: std::collections::HashSet<(u32, u32)> =
@@ -69,9 +88,10 @@ impl SeungSheet {
             .map(|c| topo.hinge_colors.range(c).len())
             .max()
             .unwrap_or(0);
-        let nt = topo.triangles.len();
+        let nt = block_tris.len();
         SeungSheet {
-            triangles: topo.triangles.clone(),
+            block_tris,
+            block_tri_start,
             normals: vec![DVec3::ZERO; nt],
             inv_area2: vec![0.0; nt],
             hinges,
@@ -86,26 +106,6 @@ impl SeungSheet {
             bends: Hinges::new(topo, k_hinge),
             scratch: vec![[0.0; 2]; max_color.max(1)],
         }
-    }
-
-    fn triangle_pass(&mut self, x: &[DVec3]) {
-        let (tris, np, ip) = (
-            &self.triangles,
-            SharedMut::new(&mut self.normals),
-            SharedMut::new(&mut self.inv_area2),
-        );
-        par::chunked_for(tris.len(), |r| {
-            for t in r {
-                let [a, b, c] = tris[t].map(|i| x[i as usize]);
-                let n = (b - a).cross(c - a);
-                let il = 1.0 / n.length();
-                // SAFETY: triangle t is written by its own chunk only.
-                unsafe {
-                    *np.get(t) = n * il;
-                    *ip.get(t) = il;
-                }
-            }
-        });
     }
 }
 
@@ -124,10 +124,10 @@ impl ForceTerm for SeungSheet {
     }
 
     fn add_forces_split(&mut self, x: &[DVec3], f: &mut [DVec3]) -> SplitEnergy {
-        self.triangle_pass(x);
         let fp = SharedMut::new(f);
         let (k, kh) = (self.k, self.k_hinge);
-        let (nrm, ia2) = (&self.normals, &self.inv_area2);
+        let (np, ip) = (SharedMut::new(&mut self.normals), SharedMut::new(&mut self.inv_area2));
+        let (btris, bstart) = (&self.block_tris, &self.block_tri_start);
         let mut scratch = std::mem::take(&mut self.scratch);
         let (mut es, mut eb) = (0.0, 0.0);
         let (hs, ts, rl) = (&self.hinges, &self.hinge_tris, &self.hinge_rest);
@@ -139,6 +139,25 @@ impl ForceTerm for SeungSheet {
                 [0.0, 0.0],
                 |a, b| [a[0] + b[0], a[1] + b[1]],
                 |block| {
+                    // Normals of this block's triangles, written to the
+                    // block's own entries (no other block touches them).
+                    for t in bstart[block]..bstart[block + 1] {
+                        let [a, b, c] = btris[t].map(|i| x[i as usize]);
+                        let n = (b - a).cross(c - a);
+                        let il = 1.0 / n.length();
+                        // SAFETY: entry t belongs to this block only.
+                        unsafe {
+                            *np.get(t) = n * il;
+                            *ip.get(t) = il;
+                        }
+                    }
+                    // SAFETY: the entries were written above by this thread.
+                    let (nrm, ia2) = unsafe {
+                        (
+                            std::slice::from_raw_parts(np.0, btris.len()),
+                            std::slice::from_raw_parts(ip.0, btris.len()),
+                        )
+                    };
                     let (mut es, mut eb) = (0.0, 0.0);
                     for h in ranges[block].clone() {
                         let [i1, i2, i3, i4] = hs[h].map(|i| i as usize);
