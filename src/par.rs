@@ -26,6 +26,10 @@ impl<T> SharedMut<T> {
     pub fn new(s: &mut [T]) -> Self {
         SharedMut(s.as_mut_ptr())
     }
+    /// Wrap a read-only pointer for shared reads across threads.
+    pub fn new_ptr(p: *const T) -> Self {
+        SharedMut(p as *mut T)
+    }
     /// # Safety
     /// `i` must be in bounds of the slice this was made from, and no other
     /// thread may access element `i` concurrently.

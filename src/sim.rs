@@ -107,7 +107,7 @@ pub struct Simulation {
     /// Langevin heat bath acting in the damping substeps (None: plain
     /// viscous damping, i.e. zero temperature).
     pub thermostat: Option<crate::thermostat::Thermostat>,
-    scratch: Vec<[f64; 3]>,
+    scratch: Vec<[f64; 4]>,
     scratch1: Vec<f64>,
     /// The closing half kick and damping of the last step are not done yet.
     pending: bool,
@@ -147,7 +147,7 @@ impl Simulation {
             dissipated: 0.0,
             energies: Energies::default(),
             thermostat: None,
-            scratch: vec![[0.0; 3]; par::chunks_for(n)],
+            scratch: vec![[0.0; 4]; par::chunks_for(n)],
             scratch1: vec![0.0; par::chunks_for(n)],
             pending: false,
         };
@@ -162,11 +162,13 @@ impl Simulation {
     /// Zero and recompute all forces at the current positions.
     pub fn compute_forces(&mut self) {
         self.f.iter_mut().for_each(|v| *v = DVec3::ZERO);
-        self.accumulate_forces();
+        self.accumulate_forces_with(None);
     }
 
     /// Add all forces at the current positions into `f` (already zeroed).
-    fn accumulate_forces(&mut self) {
+    /// `max_disp`: the largest displacement since the last contact-list
+    /// build, if the caller measured it.
+    fn accumulate_forces_with(&mut self, max_disp: Option<f64>) {
         let x = &self.x;
         let f = &mut self.f;
         let mut en = Energies::default();
@@ -176,7 +178,10 @@ impl Simulation {
             en.bending += e.bending;
         }
         if let Some(c) = &mut self.contact {
-            c.update(x);
+            match max_disp {
+                Some(d) => c.update_with_displacement(x, d),
+                None => c.update(x),
+            };
             en.add(c.kind(), c.add_forces(x, f));
         }
         if let Some(c) = &mut self.confinement {
@@ -218,13 +223,21 @@ impl Simulation {
             th.map(|t| t.key(self.step.wrapping_sub(1), 1)).unwrap_or(0),
         );
         let (sig_a, key_a) = (noise(self.step), th.map(|t| t.key(self.step, 0)).unwrap_or(0));
-        let [diss_b, diss, max_d2] = par::chunked_reduce(
+        // Positions at the last contact-list build: the displacement since
+        // then is measured here instead of in a separate pass.
+        let xb = self
+            .contact
+            .as_ref()
+            .and_then(|c| c.build_positions())
+            .map(|s| s.as_ptr());
+        let xb = xb.map(SharedMut::new_ptr);
+        let [diss_b, diss, max_d2, max_b2] = par::chunked_reduce(
             n,
             &mut self.scratch,
-            [0.0, 0.0, 0.0],
-            |a, b| [a[0] + b[0], a[1] + b[1], a[2].max(b[2])],
+            [0.0, 0.0, 0.0, 0.0],
+            |a, b| [a[0] + b[0], a[1] + b[1], a[2].max(b[2]), a[3].max(b[3])],
             |r| {
-                let (mut db, mut d, mut m) = (0.0, 0.0, 0.0f64);
+                let (mut db, mut d, mut m, mut mb) = (0.0, 0.0, 0.0f64, 0.0f64);
                 for i in r {
                     // SAFETY: node i belongs to this chunk only.
                     let (xi, vi, fi) = unsafe { (x.get(i), v.get(i), f.get(i)) };
@@ -249,8 +262,13 @@ impl Simulation {
                     m = m.max(dx.length_squared());
                     *xi += dx;
                     *vi = vv;
+                    if let Some(xb) = &xb {
+                        // SAFETY: read-only; the build positions are not
+                        // written during this pass.
+                        mb = mb.max((*xi - unsafe { *xb.get(i) }).length_squared());
+                    }
                 }
-                [db * half_m, d * half_m, m]
+                [db * half_m, d * half_m, m, mb]
             },
         );
         if pending {
@@ -280,7 +298,7 @@ impl Simulation {
         if let Some(c) = &mut self.confinement {
             c.advance(dt);
         }
-        self.accumulate_forces();
+        self.accumulate_forces_with(xb.map(|_| max_b2.sqrt()));
         // The closing B(Δt/2) O(Δt/2) is left pending: it is fused into the
         // next step's first pass, or done by `sync` when an observer needs
         // the velocities at the full step.

@@ -25,6 +25,16 @@ pub struct ContactStats {
 pub trait ContactModel: ForceTerm {
     /// Rebuild candidate lists if needed. Returns true if rebuilt.
     fn update(&mut self, x: &[DVec3]) -> bool;
+    /// Positions at the last list build, if the lists exist (the integrator
+    /// measures the displacement since then in its own pass).
+    fn build_positions(&self) -> Option<&[DVec3]> {
+        None
+    }
+    /// Like `update`, with the largest displacement since the last build
+    /// already known.
+    fn update_with_displacement(&mut self, x: &[DVec3], _max_displacement: f64) -> bool {
+        self.update(x)
+    }
     fn stats(&self) -> ContactStats;
     /// Bytes held by the contact data structures.
     fn memory_bytes(&self) -> usize;

@@ -239,6 +239,17 @@ impl ContactModel for NodeSpheres {
     fn stats(&self) -> ContactStats {
         self.stats
     }
+    fn build_positions(&self) -> Option<&[DVec3]> {
+        self.built.then_some(&self.x_build[..])
+    }
+    fn update_with_displacement(&mut self, x: &[DVec3], max_displacement: f64) -> bool {
+        if !self.built || max_displacement > 0.5 * self.skin {
+            self.rebuild(x);
+            true
+        } else {
+            false
+        }
+    }
     fn memory_bytes(&self) -> usize {
         self.grid.memory_bytes()
             + 24 * self.x_build.capacity()

@@ -141,8 +141,8 @@ impl ForceTerm for SeungSheet {
                 |block| {
                     // Normals of this block's triangles, written to the
                     // block's own entries (no other block touches them).
-                    for t in bstart[block]..bstart[block + 1] {
-                        let [a, b, c] = btris[t].map(|i| x[i as usize]);
+                    for (t, tri) in btris.iter().enumerate().take(bstart[block + 1]).skip(bstart[block]) {
+                        let [a, b, c] = tri.map(|i| x[i as usize]);
                         let n = (b - a).cross(c - a);
                         let il = 1.0 / n.length();
                         // SAFETY: entry t belongs to this block only.
