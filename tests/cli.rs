@@ -133,14 +133,7 @@ fn a_time_step_ten_times_too_large_stops_with_a_diagnosis() {
         "# time_step = 2.0e-8",
         &format!("time_step = {:e}", 10.0 * limit),
     );
-    let d = tmp("blowup");
-    let out = bin()
-        .args(["run", "--quiet", cfg.to_str().unwrap(), "-o"])
-        .arg(&d)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(3), "stderr: {err}");
+    let (d, err) = run_expecting_blowup(&cfg, "blowup");
     assert!(err.contains("time step"), "no diagnosis: {err}");
     let summary = std::fs::read_to_string(d.join("summary.json")).unwrap();
     assert!(summary.contains("blown_up"));
@@ -158,6 +151,20 @@ fn a_time_step_ten_times_too_large_stops_with_a_diagnosis() {
     let _ = std::fs::remove_dir_all(d);
 }
 
+/// Run `cfg` and expect exit status 3 (blow-up); returns the run folder
+/// and the standard error.
+fn run_expecting_blowup(cfg: &Path, name: &str) -> (PathBuf, String) {
+    let d = tmp(name);
+    let out = bin()
+        .args(["run", "--quiet", cfg.to_str().unwrap(), "-o"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(3), "stderr: {err}");
+    (d, err)
+}
+
 #[test]
 fn a_wall_too_soft_to_hold_the_sheet_stops_with_an_escape_diagnosis() {
     let cfg = variant(
@@ -165,14 +172,7 @@ fn a_wall_too_soft_to_hold_the_sheet_stops_with_an_escape_diagnosis() {
         "# stiffness = 1.0e5         # wall stiffness",
         "stiffness = 1.0e-2 # wall stiffness",
     );
-    let d = tmp("escape");
-    let out = bin()
-        .args(["run", "--quiet", cfg.to_str().unwrap(), "-o"])
-        .arg(&d)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(3), "stderr: {err}");
+    let (d, err) = run_expecting_blowup(&cfg, "escape");
     assert!(
         err.contains("outside the confining shell") && err.contains("confinement.stiffness"),
         "{err}"
