@@ -100,31 +100,33 @@ fn stop_and_resume_with_other_thread_counts_is_bit_identical() {
 }
 
 #[test]
-fn sigint_writes_a_checkpoint_and_exits_130_then_resumes_exactly() {
+fn sigint_and_sigterm_write_a_checkpoint_and_exit_130_then_resume_exactly() {
     let cfg = small_config();
     let full = run_full(&cfg, "full-b");
-    let d = tmp("sigint");
-    let mut child = bin()
-        .args(["run", "--quiet", cfg.to_str().unwrap(), "-o"])
-        .arg(&d)
-        .spawn()
-        .unwrap();
-    // Wait until the run is under way (first checkpoint after step 0 rewritten).
-    let t0 = Instant::now();
-    while !d.join("snapshots").join("snap_000004000.vtu").exists() {
-        assert!(t0.elapsed() < Duration::from_secs(60), "run did not start");
-        std::thread::sleep(Duration::from_millis(20));
+    for (name, sig) in [("sigint", libc::SIGINT), ("sigterm", libc::SIGTERM)] {
+        let d = tmp(name);
+        let mut child = bin()
+            .args(["run", "--quiet", cfg.to_str().unwrap(), "-o"])
+            .arg(&d)
+            .spawn()
+            .unwrap();
+        // Wait until the run is under way.
+        let t0 = Instant::now();
+        while !d.join("snapshots").join("snap_000004000.vtu").exists() {
+            assert!(t0.elapsed() < Duration::from_secs(60), "run did not start");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        unsafe { libc::kill(child.id() as i32, sig) };
+        let status = child.wait().unwrap();
+        assert_eq!(status.code(), Some(130), "{name}");
+        let s = std::fs::read_to_string(d.join("summary.json")).unwrap();
+        assert!(s.contains("\"interrupted\""), "{name}: {s}");
+        assert!(d.join("checkpoint.bin").exists());
+        let out = bin().args(["resume", "--quiet"]).arg(&d).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert_same_outputs(&full, &d);
+        let _ = std::fs::remove_dir_all(d);
     }
-    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130));
-    let s = std::fs::read_to_string(d.join("summary.json")).unwrap();
-    assert!(s.contains("\"interrupted\""), "{s}");
-    assert!(d.join("checkpoint.bin").exists());
-    let out = bin().args(["resume", "--quiet"]).arg(&d).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert_same_outputs(&full, &d);
-    let _ = std::fs::remove_dir_all(d);
     let _ = std::fs::remove_dir_all(full);
 }
 
