@@ -110,9 +110,14 @@ impl ForceTerm for SphereShell {
             |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]],
             |range| {
                 let mut s = [0.0; 4];
+                let r2_new = r_new * r_new;
                 for i in range {
                     let d = x[i] - c;
-                    let r = d.length();
+                    let d2 = d.length_squared();
+                    if d2 <= r2_new {
+                        continue;
+                    }
+                    let r = d2.sqrt();
                     let pen = r - r_new;
                     if pen > 0.0 {
                         s[0] += pen * pen;

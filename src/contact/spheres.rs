@@ -189,8 +189,10 @@ impl ForceTerm for NodeSpheres {
                             cnt += 1.0;
                         }
                     }
-                    // SAFETY: node i is written by its own chunk only.
-                    unsafe { *fp.get(i) += fi };
+                    if fi != DVec3::ZERO {
+                        // SAFETY: node i is written by its own chunk only.
+                        unsafe { *fp.get(i) += fi };
+                    }
                 }
                 [e, cnt]
             },
