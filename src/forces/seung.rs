@@ -36,6 +36,7 @@ pub struct SeungSheet {
     boundary_rest: Vec<f64>,
     pub k: f64,
     pub k_hinge: f64,
+    nodes: usize,
     springs: Springs,
     bends: Hinges,
     scratch: Vec<[f64; 2]>,
@@ -89,6 +90,19 @@ impl SeungSheet {
             .max()
             .unwrap_or(0);
         let nt = block_tris.len();
+        // The kernel reads without bounds checks: verify every index once.
+        assert!(
+            hinges.iter().flatten().all(|&i| (i as usize) < x0.len()),
+            "hinge node out of range"
+        );
+        assert!(
+            hinge_tris.iter().flatten().all(|&t| (t as usize) < nt),
+            "hinge triangle out of range"
+        );
+        assert!(
+            block_tris.iter().flatten().all(|&i| (i as usize) < x0.len()),
+            "triangle node out of range"
+        );
         SeungSheet {
             block_tris,
             block_tri_start,
@@ -102,6 +116,7 @@ impl SeungSheet {
             boundary_rest,
             k,
             k_hinge,
+            nodes: x0.len(),
             springs: Springs::new(topo, x0, k),
             bends: Hinges::new(topo, k_hinge),
             scratch: vec![[0.0; 2]; max_color.max(1)],
@@ -124,6 +139,11 @@ impl ForceTerm for SeungSheet {
     }
 
     fn add_forces_split(&mut self, x: &[DVec3], f: &mut [DVec3]) -> SplitEnergy {
+        // The kernel's unchecked reads rely on this.
+        assert!(
+            x.len() == self.nodes && f.len() == self.nodes,
+            "position/force arrays do not match the sheet"
+        );
         let fp = SharedMut::new(f);
         let (k, kh) = (self.k, self.k_hinge);
         let (np, ip) = (SharedMut::new(&mut self.normals), SharedMut::new(&mut self.inv_area2));
@@ -159,24 +179,38 @@ impl ForceTerm for SeungSheet {
                         )
                     };
                     let (mut es, mut eb) = (0.0, 0.0);
-                    for h in ranges[block].clone() {
-                        let [i1, i2, i3, i4] = hs[h].map(|i| i as usize);
-                        let [ta, tb] = ts[h].map(|t| t as usize);
-                        let (x1, x2) = (x[i1], x[i2]);
+                    let r = ranges[block].clone();
+                    for ((hh, tt), &rest) in hs[r.clone()].iter().zip(&ts[r.clone()]).zip(&rl[r]) {
+                        let [i1, i2, i3, i4] = hh.map(|i| i as usize);
+                        let [ta, tb] = tt.map(|t| t as usize);
+                        // SAFETY: node indices were checked against the node
+                        // count and triangle entries against the block lists
+                        // when the term was built (`new`).
+                        let (x1, x2, x3, x4, na, nb, ia, ib) = unsafe {
+                            (
+                                *x.get_unchecked(i1),
+                                *x.get_unchecked(i2),
+                                *x.get_unchecked(i3),
+                                *x.get_unchecked(i4),
+                                *nrm.get_unchecked(ta),
+                                *nrm.get_unchecked(tb),
+                                *ia2.get_unchecked(ta),
+                                *ia2.get_unchecked(tb),
+                            )
+                        };
                         let e = x2 - x1;
-                        let w = x[i3] - x1;
-                        let q = x[i4] - x2;
-                        let (na, nb) = (nrm[ta], nrm[tb]);
+                        let w = x3 - x1;
+                        let q = x4 - x2;
                         let cth = na.dot(nb);
-                        let ga = (nb - na * cth) * (ia2[ta] * kh);
-                        let gb = (na - nb * cth) * (ia2[tb] * kh);
+                        let ga = (nb - na * cth) * (ia * kh);
+                        let gb = (na - nb * cth) * (ib * kh);
                         let d2a = w.cross(ga);
                         let d3 = ga.cross(e);
                         let d1b = q.cross(gb);
                         let d4 = e.cross(gb);
                         // Spring of the shared edge.
                         let len = e.length();
-                        let st = len - rl[h];
+                        let st = len - rest;
                         let fs = e * (k * st / len);
                         // SAFETY: blocks of one colour touch disjoint nodes,
                         // and a block is processed by one thread.
