@@ -735,17 +735,19 @@ impl Config {
         // Thermal motion must stay resolved too: an 8σ thermal speed (never seen
         // in 10¹³ node-steps) may move a
         // node at most 0.1 h per step (thesis §3.5: hot runs need shorter steps).
-        let kt_max = match &self.thermostat {
+        // Bath temperatures (J), parsed once: (start, end).
+        let bath = match &self.thermostat {
             Some(t) => {
                 let a = t.temperature.joules("thermostat.temperature", kappa)?;
                 let b = match &t.temperature_end {
                     Some(e) => e.joules("thermostat.temperature_end", kappa)?,
                     None => a,
                 };
-                a.max(b)
+                Some((a, b))
             }
-            None => 0.0,
+            None => None,
         };
+        let kt_max = bath.map(|(a, b)| a.max(b)).unwrap_or(0.0);
         let dt_thermal = if kt_max > 0.0 {
             0.1 * h / (8.0 * (kt_max / mass).sqrt())
         } else {
@@ -836,14 +838,8 @@ impl Config {
         if self.output.checkpoint_interval == Some(0) {
             return Err(invalid("output.checkpoint_interval", 0, "must be ≥ 1 step"));
         }
-        let thermostat = match &self.thermostat {
-            None => None,
-            Some(t) => {
-                let kt_start = t.temperature.joules("thermostat.temperature", kappa)?;
-                let kt_end = match &t.temperature_end {
-                    Some(e) => e.joules("thermostat.temperature_end", kappa)?,
-                    None => kt_start,
-                };
+        let thermostat = match (&self.thermostat, bath) {
+            (Some(t), Some((kt_start, kt_end))) => {
                 let uniform = match t.noise.as_str() {
                     "gaussian" => false,
                     "uniform" => true,
@@ -870,12 +866,11 @@ impl Config {
                     uniform,
                 })
             }
+            _ => None,
         };
-        let snapshots_planned = if self.output.snapshots { steps / snap + 2 } else { 0 };
         // Memory: state + topology + contact lists (about 12 candidates per node when crumpled).
         let per_node = 4 * 24 + 3 * 16 + 3 * 32 + 6 * 4 + if kc > 0.0 { 24 + 8 + 12 * 4 + 40 } else { 0 };
         let estimated_memory_bytes = (per_node * nodes) as u64;
-        let _ = snapshots_planned;
         Ok(Derived {
             shape,
             lattice_constant: a,

@@ -58,7 +58,7 @@ pub struct SphereShell {
     pub stiffness: f64,
     work: f64,
     obs: ConfinementObs,
-    scratch: Vec<[f64; 4]>,
+    scratch: Vec<[f64; 3]>,
 }
 
 impl SphereShell {
@@ -75,7 +75,7 @@ impl SphereShell {
                 radius: r0,
                 ..Default::default()
             },
-            scratch: vec![[0.0; 4]; par::chunks_for(nodes)],
+            scratch: vec![[0.0; 3]; par::chunks_for(nodes)],
         }
     }
 
@@ -99,17 +99,16 @@ impl ForceTerm for SphereShell {
 
     fn add_forces(&mut self, x: &[DVec3], f: &mut [DVec3]) -> f64 {
         let (c, r_new, r_old, kw) = (self.center, self.radius, self.prev_radius, self.stiffness);
-        let _ = r_old;
         let fp = par::SharedMut::new(f);
         let mut scratch = std::mem::take(&mut self.scratch);
-        // [energy, unused, total force, wall contacts]
+        // [Σ penetration², Σ penetration, wall contacts]
         let sums = par::chunked_reduce(
             x.len(),
             &mut scratch,
-            [0.0; 4],
-            |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]],
+            [0.0; 3],
+            |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2]],
             |range| {
-                let mut s = [0.0; 4];
+                let mut s = [0.0; 3];
                 let r2_new = r_new * r_new;
                 for i in range {
                     let d = x[i] - c;
@@ -121,8 +120,8 @@ impl ForceTerm for SphereShell {
                     let pen = r - r_new;
                     if pen > 0.0 {
                         s[0] += pen * pen;
-                        s[2] += pen;
-                        s[3] += 1.0;
+                        s[1] += pen;
+                        s[2] += 1.0;
                         // SAFETY: node i is written by its own chunk only.
                         unsafe { *fp.get(i) -= d * (kw * pen / r) };
                     }
@@ -132,7 +131,7 @@ impl ForceTerm for SphereShell {
         );
         self.scratch = scratch;
         let e_new = 0.5 * kw * sums[0];
-        let force = kw * sums[2];
+        let force = kw * sums[1];
         // Trapezoidal work over the radius change since the last evaluation.
         self.work += 0.5 * (r_old - r_new) * (self.obs.force + force);
         self.prev_radius = r_new;
@@ -140,7 +139,7 @@ impl ForceTerm for SphereShell {
             radius: r_new,
             force,
             pressure: force / (4.0 * std::f64::consts::PI * r_new * r_new),
-            wall_contacts: sums[3] as u64,
+            wall_contacts: sums[2] as u64,
         };
         e_new
     }

@@ -152,16 +152,8 @@ fn dispatch(cmd: Cmd) -> ExitCode {
             for w in &d.warnings {
                 eprintln!("warning: {w}");
             }
-            let need = crumple::run::planned_output_bytes(&cfg, &d);
-            if let Some(free) = crumple::run::available_bytes(&out)
-                && free < need
-            {
-                eprintln!(
-                    "warning: the planned outputs need about {:.1} MiB but only {:.1} MiB are free at {}",
-                    need as f64 / 1048576.0,
-                    free as f64 / 1048576.0,
-                    out.display()
-                );
+            if let Some(w) = crumple::run::disk_warning(&cfg, &d, &out) {
+                eprintln!("warning: {w}");
             }
             if !quiet {
                 eprintln!(

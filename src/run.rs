@@ -297,6 +297,20 @@ pub fn planned_output_bytes(cfg: &Config, d: &Derived) -> u64 {
     snaps * 250 * d.nodes as u64 + 2 * 72 * d.nodes as u64 + rows * 400
 }
 
+/// A warning when the free disk space at `dir` is below the planned output size.
+pub fn disk_warning(cfg: &Config, d: &Derived, dir: &Path) -> Option<String> {
+    let need = planned_output_bytes(cfg, d);
+    let free = available_bytes(dir)?;
+    (free < need).then(|| {
+        format!(
+            "the planned outputs need about {:.1} MiB but only {:.1} MiB are free at {}",
+            need as f64 / 1048576.0,
+            free as f64 / 1048576.0,
+            dir.display()
+        )
+    })
+}
+
 /// Free bytes on the file system holding `dir` (or its nearest existing
 /// ancestor), if the platform tells.
 pub fn available_bytes(dir: &Path) -> Option<u64> {
@@ -725,14 +739,8 @@ pub fn check_report(cfg: &Config, d: &Derived) -> String {
             ),
         );
     }
-    if let Some(free) = available_bytes(Path::new("."))
-        && free < need
-    {
-        s.push_str(&format!(
-            "warning: the planned outputs need about {:.1} MiB but only {:.1} MiB are free here\n",
-            need as f64 / 1048576.0,
-            free as f64 / 1048576.0
-        ));
+    if let Some(w) = disk_warning(cfg, d, Path::new(".")) {
+        s.push_str(&format!("warning: {w}\n"));
     }
     for w in &d.warnings {
         s.push_str(&format!("warning: {w}\n"));

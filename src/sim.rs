@@ -78,6 +78,38 @@ pub enum BlowUp {
     Escape { step: u64, depth: f64, frac: f64 },
 }
 
+/// The friction (and, with a bath, noise) of one O half step, the same
+/// for every node: decay c = e^{−γΔt/2}, noise amplitude √((1 − c²)k_BT/m)
+/// and the noise stream key.
+#[derive(Clone, Copy)]
+struct HalfStepBath {
+    decay: f64,
+    noise: Option<(crate::thermostat::Thermostat, u64, f64)>,
+}
+
+impl HalfStepBath {
+    /// O half step on one node's velocity.
+    #[inline(always)]
+    fn apply(&self, v: DVec3, node: usize) -> DVec3 {
+        let mut out = v * self.decay;
+        if let Some((t, key, sigma)) = &self.noise {
+            out += DVec3::from_array(t.xi(*key, node)) * *sigma;
+        }
+        out
+    }
+}
+
+/// The closing B(Δt/2) O(Δt/2) of a step on one node; returns the drop of
+/// |v|² (for the dissipation books). One function for the fused and the
+/// separate (`sync`) path, so both give the same bits.
+#[inline(always)]
+fn close_half_step(v: &mut DVec3, f: DVec3, kick: f64, bath: &HalfStepBath, node: usize) -> f64 {
+    let vv = *v + f * kick;
+    let v2 = vv.length_squared();
+    *v = bath.apply(vv, node);
+    v2 - v.length_squared()
+}
+
 pub struct Simulation {
     pub topo: Topology,
     /// Reference (material) positions.
@@ -197,7 +229,6 @@ impl Simulation {
         let dt = self.dt;
         let hdt = 0.5 * dt;
         let inv_m = 1.0 / self.mass;
-        let decay = (-0.5 * self.damping * dt).exp();
         let half_m = 0.5 * self.mass;
         let n = self.f.len();
         let (x, v, f) = (
@@ -211,18 +242,11 @@ impl Simulation {
         // displacement]. The arithmetic is the same as with a separate
         // `sync`, so results do not depend on when observers sync.
         let pending = std::mem::take(&mut self.pending);
-        // Langevin noise amplitudes √((1 − c²) k_BT/m) of the pending closing
-        // half step (of step − 1) and of this step's opening half step.
-        let th = self.thermostat;
-        let noise = |step: u64| {
-            th.map(|t| ((1.0 - decay * decay) * t.kt(step) * inv_m).sqrt())
-                .unwrap_or(0.0)
-        };
-        let (sig_b, key_b) = (
-            noise(self.step.wrapping_sub(1)),
-            th.map(|t| t.key(self.step.wrapping_sub(1), 1)).unwrap_or(0),
-        );
-        let (sig_a, key_a) = (noise(self.step), th.map(|t| t.key(self.step, 0)).unwrap_or(0));
+        // The pending closing half step belongs to step − 1; the opening one
+        // to this step.
+        let bath_b = self.half_step_bath(self.step.wrapping_sub(1), 1);
+        let bath_a = self.half_step_bath(self.step, 0);
+        let kick = inv_m * hdt;
         // Positions at the last contact-list build: the displacement since
         // then is measured here instead of in a separate pass.
         let xb = self
@@ -242,21 +266,12 @@ impl Simulation {
                     // SAFETY: node i belongs to this chunk only.
                     let (xi, vi, fi) = unsafe { (x.get(i), v.get(i), f.get(i)) };
                     if pending {
-                        let vv = *vi + *fi * (inv_m * hdt);
-                        let v2 = vv.length_squared();
-                        *vi = vv * decay;
-                        if let Some(t) = &th {
-                            *vi += DVec3::from_array(t.xi(key_b, i)) * sig_b;
-                        }
-                        db += v2 - vi.length_squared();
+                        db += close_half_step(vi, *fi, kick, &bath_b, i);
                     }
                     let v2 = vi.length_squared();
-                    let mut vv = *vi * decay;
-                    if let Some(t) = &th {
-                        vv += DVec3::from_array(t.xi(key_a, i)) * sig_a;
-                    }
+                    let mut vv = bath_a.apply(*vi, i);
                     d += v2 - vv.length_squared();
-                    vv += *fi * (inv_m * hdt);
+                    vv += *fi * kick;
                     *fi = DVec3::ZERO;
                     let dx = vv * dt;
                     m = m.max(dx.length_squared());
@@ -321,34 +336,31 @@ impl Simulation {
         if !std::mem::take(&mut self.pending) {
             return;
         }
-        let hdt = 0.5 * self.dt;
-        let inv_m = 1.0 / self.mass;
-        let decay = (-0.5 * self.damping * self.dt).exp();
+        let kick = 0.5 * self.dt / self.mass;
         let half_m = 0.5 * self.mass;
         let n = self.v.len();
-        let th = self.thermostat;
-        let prev = self.step.wrapping_sub(1);
-        let sig = th
-            .map(|t| ((1.0 - decay * decay) * t.kt(prev) * inv_m).sqrt())
-            .unwrap_or(0.0);
-        let key = th.map(|t| t.key(prev, 1)).unwrap_or(0);
+        let bath = self.half_step_bath(self.step.wrapping_sub(1), 1);
         let (v, f) = (SharedMut::new(&mut self.v), &self.f);
         let diss = par::chunked_sum(n, &mut self.scratch1, |r| {
             let mut d = 0.0;
             for i in r {
                 // SAFETY: disjoint chunks.
-                let vi = unsafe { v.get(i) };
-                let vv = *vi + f[i] * (inv_m * hdt);
-                let v2 = vv.length_squared();
-                *vi = vv * decay;
-                if let Some(t) = &th {
-                    *vi += DVec3::from_array(t.xi(key, i)) * sig;
-                }
-                d += v2 - vi.length_squared();
+                d += close_half_step(unsafe { v.get(i) }, f[i], kick, &bath, i);
             }
             d * half_m
         });
         self.dissipated += diss;
+    }
+
+    /// The O half step `half` (0: opening, 1: closing) of the step that
+    /// starts at `step`.
+    fn half_step_bath(&self, step: u64, half: u64) -> HalfStepBath {
+        let decay = (-0.5 * self.damping * self.dt).exp();
+        let noise = self.thermostat.map(|t| {
+            let sigma = ((1.0 - decay * decay) * t.kt(step) / self.mass).sqrt();
+            (t, t.key(step, half), sigma)
+        });
+        HalfStepBath { decay, noise }
     }
 
     /// Whether `v` is at the full step (see [`Simulation::sync`]).

@@ -5,10 +5,10 @@ use crumple::config::Config;
 use crumple::run::{RunOptions, run};
 use std::path::PathBuf;
 
+mod common;
+
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("crumple-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    common::tmp("engine", name)
 }
 
 /// An ~8000-node square sheet crumpled fast (0.009 h per step) to Φ = 0.3,
@@ -82,21 +82,8 @@ fn crumpling_energy_balances_and_is_thread_count_independent() {
         s1.relative_balance_error
     );
     // Determinism: identical files, bit for bit.
-    let ts1 = std::fs::read(d1.join("timeseries.csv")).unwrap();
-    let ts2 = std::fs::read(d2.join("timeseries.csv")).unwrap();
-    assert!(ts1.len() > 1000);
-    assert!(ts1 == ts2, "time series differ between 1 and 2 threads");
-    let mut snaps = 0;
-    for e in std::fs::read_dir(d1.join("snapshots")).unwrap() {
-        let p = e.unwrap().path();
-        let other = d2.join("snapshots").join(p.file_name().unwrap());
-        assert!(
-            std::fs::read(&p).unwrap() == std::fs::read(&other).unwrap(),
-            "{} differs",
-            p.display()
-        );
-        snaps += 1;
-    }
+    assert!(std::fs::read(d1.join("timeseries.csv")).unwrap().len() > 1000);
+    let snaps = common::assert_same_outputs(&d1, &d2);
     assert!(snaps >= 3);
     // A different seed gives a different trajectory.
     let mut cfg3 = cfg.clone();

@@ -5,14 +5,11 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_crumple"))
-}
+mod common;
+use common::bin;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("crumple-resume-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    common::tmp("resume", name)
 }
 
 /// A small crumpling run (~1000 nodes, ~56k steps, a few seconds) with
@@ -44,24 +41,7 @@ fn run_full(cfg: &Path, name: &str) -> PathBuf {
 
 /// Time series, snapshots and .pvd of two run folders are byte-identical.
 fn assert_same_outputs(a: &Path, b: &Path) {
-    for f in ["timeseries.csv", "sheet.pvd"] {
-        assert!(
-            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
-            "{f} differs"
-        );
-    }
-    let mut n = 0;
-    for e in std::fs::read_dir(a.join("snapshots")).unwrap() {
-        let p = e.unwrap().path();
-        let q = b.join("snapshots").join(p.file_name().unwrap());
-        assert!(
-            std::fs::read(&p).unwrap() == std::fs::read(&q).unwrap(),
-            "{} differs",
-            p.display()
-        );
-        n += 1;
-    }
-    assert!(n > 5);
+    assert!(common::assert_same_outputs(a, b) > 5);
 }
 
 #[test]

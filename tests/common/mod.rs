@@ -1,0 +1,40 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The crumple binary under test.
+pub fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_crumple"))
+}
+
+/// A fresh (removed) temporary path, unique per test process.
+pub fn tmp(prefix: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("crumple-{prefix}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Time series, .pvd and every snapshot of two run folders are
+/// byte-identical. Returns the number of snapshots compared.
+pub fn assert_same_outputs(a: &Path, b: &Path) -> usize {
+    for f in ["timeseries.csv", "sheet.pvd"] {
+        assert!(
+            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    let mut n = 0;
+    for e in std::fs::read_dir(a.join("snapshots")).unwrap() {
+        let p = e.unwrap().path();
+        let q = b.join("snapshots").join(p.file_name().unwrap());
+        assert!(
+            std::fs::read(&p).unwrap() == std::fs::read(&q).unwrap(),
+            "{} differs",
+            p.display()
+        );
+        n += 1;
+    }
+    n
+}
