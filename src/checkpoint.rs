@@ -16,7 +16,7 @@ use std::io::Read;
 
 pub const MAGIC: &[u8; 8] = b"CRMPCKPT";
 /// Bump when the layout changes; older files are refused with a message.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Checkpoint {
@@ -33,6 +33,8 @@ pub struct Checkpoint {
     /// Positions at the last contact-list build, and the rebuild count.
     pub contact_x_build: Vec<DVec3>,
     pub contact_rebuilds: u64,
+    /// Further contact state (friction anchors, see `ContactModel::save_extra`).
+    pub contact_extra: Vec<f64>,
     /// Confinement protocol state (see `Confinement::save_state`).
     pub confinement: Vec<f64>,
     /// Snapshot list of the .pvd so far.
@@ -148,6 +150,7 @@ impl Checkpoint {
         w.vecs(&self.v);
         w.vecs(&self.contact_x_build);
         w.u64(self.contact_rebuilds);
+        w.f64s(&self.contact_extra);
         w.f64s(&self.confinement);
         w.u64(self.pvd.len() as u64);
         for (t, f) in &self.pvd {
@@ -189,6 +192,7 @@ impl Checkpoint {
             let v = r.vecs()?;
             let contact_x_build = r.vecs()?;
             let contact_rebuilds = r.u64()?;
+            let contact_extra = r.f64s()?;
             let confinement = r.f64s()?;
             let np = r.len(16)?;
             let mut pvd = Vec::with_capacity(np);
@@ -207,6 +211,7 @@ impl Checkpoint {
                 v,
                 contact_x_build,
                 contact_rebuilds,
+                contact_extra,
                 confinement,
                 pvd,
                 timeseries,
@@ -245,6 +250,7 @@ mod tests {
             v: vec![DVec3::ZERO, DVec3::ONE],
             contact_x_build: vec![DVec3::splat(0.5)],
             contact_rebuilds: 9,
+            contact_extra: vec![0.25, -0.5],
             confinement: vec![0.1, 0.2, 0.3],
             pvd: vec![(0.0, "snapshots/a.vtu".into()), (1.0, "snapshots/b.vtu".into())],
             timeseries: "step,time\n0,0\n".into(),

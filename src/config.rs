@@ -133,25 +133,38 @@ impl Default for Model {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Contacts {
-    /// spheres | none
+    /// triangles | spheres | none
     #[serde(default = "default_contacts")]
     pub kind: String,
-    /// Contact stiffness k_c (N/m); default Y·h.
+    /// spheres: contact stiffness k_c (N/m), default Y·h; triangles: the
+    /// edge–edge barrier stiffness k_e (N/m), default Y a²/h.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stiffness: Option<f64>,
-    /// Skin of the candidate lists (m); default 0.5 a.
+    /// triangles: contact modulus (Pa): pressure = modulus × depth / h; default Y.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub modulus: Option<f64>,
+    /// Skin of the candidate lists (m); default 0.5 a (spheres), 0.5 h (triangles).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub skin: Option<f64>,
+    /// triangles: adhesion energy per unit area W (J/m²); default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adhesion: Option<f64>,
+    /// triangles: Coulomb friction coefficient μ; default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<f64>,
 }
 fn default_contacts() -> String {
-    "spheres".into()
+    "triangles".into()
 }
 impl Default for Contacts {
     fn default() -> Self {
         Contacts {
             kind: default_contacts(),
             stiffness: None,
+            modulus: None,
             skin: None,
+            adhesion: None,
+            friction: None,
         }
     }
 }
@@ -327,9 +340,18 @@ pub struct Derived {
     /// Model thickness h = 2√2 √(K/k) (m).
     pub model_thickness: f64,
     pub node_mass: f64,
+    /// Node spheres: k_c; triangles: edge–edge barrier k_e (N/m).
     pub contact_stiffness: f64,
     pub contact_diameter: f64,
     pub contact_skin: f64,
+    /// Triangles: contact modulus (Pa); pressure = modulus × depth / h.
+    pub contact_modulus: f64,
+    /// Triangles: adhesion W (J/m²).
+    pub contact_adhesion: f64,
+    /// Triangles: friction coefficient μ.
+    pub contact_friction: f64,
+    /// Stiffness per node the contacts add, for the time step (N/m).
+    pub contact_node_stiffness: f64,
     pub wall_stiffness: f64,
     /// Stability limit 2/ω_max (s).
     pub stable_time_step: f64,
@@ -619,10 +641,61 @@ impl Config {
         }
         let mass = rho * h * area / nodes as f64;
         // Contacts.
-        let (kc, skin) = match self.contacts.kind.as_str() {
+        let ct = &self.contacts;
+        let triangle_only = [
+            ("contacts.modulus", ct.modulus.is_some()),
+            ("contacts.adhesion", ct.adhesion.is_some()),
+            ("contacts.friction", ct.friction.is_some()),
+        ];
+        if ct.kind != "triangles"
+            && let Some((key, _)) = triangle_only.iter().find(|(_, set)| *set)
+        {
+            return Err(invalid(
+                key,
+                format!("set with contacts.kind = \"{}\"", ct.kind),
+                "contacts.modulus, contacts.adhesion and contacts.friction need kind = \"triangles\"",
+            ));
+        }
+        let (mut c_modulus, mut c_adhesion, mut c_friction) = (0.0, 0.0, 0.0);
+        let (kc, skin, kc_node) = match ct.kind.as_str() {
+            "triangles" => {
+                c_modulus = opt_positive("contacts.modulus", ct.modulus)?.unwrap_or(y);
+                let ke = opt_positive("contacts.stiffness", ct.stiffness)?.unwrap_or(y * a * a / h);
+                let skin = opt_positive("contacts.skin", ct.skin)?.unwrap_or(0.5 * h);
+                if skin > 5.0 * h {
+                    return Err(invalid(
+                        "contacts.skin",
+                        skin,
+                        format!("at most 5 h = {:.4e} m", 5.0 * h),
+                    ));
+                }
+                if let Some(w) = ct.adhesion {
+                    if !(w.is_finite() && w >= 0.0) {
+                        return Err(invalid("contacts.adhesion", w, "must be a finite number ≥ 0 (J/m²)"));
+                    }
+                    c_adhesion = w;
+                }
+                if let Some(mu) = ct.friction {
+                    if !(mu.is_finite() && (0.0..=10.0).contains(&mu)) {
+                        return Err(invalid("contacts.friction", mu, "must be a number in [0, 10]"));
+                    }
+                    c_friction = mu;
+                }
+                if a > 4.0 * h {
+                    warnings.push(format!(
+                        "lattice constant a = {a:.4e} m is more than 4 h = {:.4e} m: with triangle contacts \
+                         a sharp fold can be thinner than the lattice resolves",
+                        4.0 * h
+                    ));
+                }
+                // A node pressed between two layers: two faces of weight A/2
+                // and its share as a triangle corner; plus a few barriers.
+                let area_node = 3f64.sqrt() / 2.0 * a * a;
+                (ke, skin, 2.0 * area_node * c_modulus / h + 2.0 * ke)
+            }
             "spheres" => {
-                let kc = opt_positive("contacts.stiffness", self.contacts.stiffness)?.unwrap_or(y * h);
-                let skin = opt_positive("contacts.skin", self.contacts.skin)?.unwrap_or(0.5 * a);
+                let kc = opt_positive("contacts.stiffness", ct.stiffness)?.unwrap_or(y * h);
+                let skin = opt_positive("contacts.skin", ct.skin)?.unwrap_or(0.5 * a);
                 if skin > 5.0 * a {
                     return Err(invalid(
                         "contacts.skin",
@@ -636,23 +709,23 @@ impl Config {
                          with spheres, a lattice constant equal to h is consistent (thesis §3.3)"
                     ));
                 }
-                (kc, skin)
+                (kc, skin, 6.0 * kc)
             }
             "none" => {
-                if self.contacts.stiffness.is_some() || self.contacts.skin.is_some() {
+                if ct.stiffness.is_some() || ct.skin.is_some() {
                     return Err(invalid(
                         "contacts.kind",
                         "\"none\"",
-                        "contacts.stiffness and contacts.skin need kind = \"spheres\"",
+                        "contacts.stiffness and contacts.skin need kind = \"triangles\" or \"spheres\"",
                     ));
                 }
-                (0.0, 0.0)
+                (0.0, 0.0, 0.0)
             }
             other => {
                 return Err(invalid(
                     "contacts.kind",
                     format!("\"{other}\""),
-                    "one of \"spheres\", \"none\" (triangle contacts are not available yet)",
+                    "one of \"triangles\", \"spheres\", \"none\"",
                 ));
             }
         };
@@ -726,7 +799,7 @@ impl Config {
         // Time step from the stiffest terms: ω² ≤ (6k + 64K/a² + 6k_c + k_w)/m
         // (springs: exact maximum of the triangular lattice; hinges: bound
         // from an alternating out-of-plane mode; contacts: six neighbours).
-        let omega = ((6.0 * k + 64.0 * kh / (a * a) + 6.0 * kc + kw) / mass).sqrt();
+        let omega = ((6.0 * k + 64.0 * kh / (a * a) + kc_node + kw) / mass).sqrt();
         let dt_stable = 2.0 / omega;
         let i = &self.integrator;
         if !(i.safety.is_finite() && i.safety > 0.0 && i.safety <= 1.0) {
@@ -888,6 +961,10 @@ impl Config {
             contact_stiffness: kc,
             contact_diameter: a,
             contact_skin: skin,
+            contact_modulus: c_modulus,
+            contact_adhesion: c_adhesion,
+            contact_friction: c_friction,
+            contact_node_stiffness: kc_node,
             wall_stiffness: kw,
             stable_time_step: dt_stable,
             time_step: dt,

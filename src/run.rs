@@ -92,6 +92,11 @@ pub fn resolved_toml(cfg: &Config, d: &Derived) -> String {
         c.contacts.stiffness = Some(d.contact_stiffness);
         c.contacts.skin = Some(d.contact_skin);
     }
+    if c.contacts.kind == "triangles" {
+        c.contacts.modulus = Some(d.contact_modulus);
+        c.contacts.adhesion = Some(d.contact_adhesion);
+        c.contacts.friction = Some(d.contact_friction);
+    }
     if c.confinement.kind != "none" {
         c.confinement.initial_radius = Some(d.initial_radius);
         c.confinement.stiffness = Some(d.wall_stiffness);
@@ -115,7 +120,7 @@ pub fn resolved_toml(cfg: &Config, d: &Derived) -> String {
     s
 }
 
-const HEADER: &str = "step,time,radius_ratio,volume_fraction,stretching,bending,contact,wall,kinetic,total,work,dissipated,balance_error,pressure,force,contacts,wall_contacts,candidates,rebuilds,radius_of_gyration,kinetic_temperature,bath_temperature";
+const HEADER: &str = "step,time,radius_ratio,volume_fraction,stretching,bending,contact,wall,kinetic,total,work,dissipated,balance_error,pressure,force,adhesion,contacts,wall_contacts,candidates,rebuilds,radius_of_gyration,kinetic_temperature,bath_temperature";
 
 struct Observer {
     dir: PathBuf,
@@ -162,6 +167,7 @@ impl Observer {
             fmt_f64(s.work - s.dissipated - (total - self.e0)),
             fmt_f64(obs.pressure),
             fmt_f64(obs.force),
+            fmt_f64(e.adhesion),
         ];
         use std::fmt::Write as _;
         writeln!(
@@ -200,6 +206,7 @@ impl Observer {
             v: s.v.clone(),
             contact_x_build,
             contact_rebuilds,
+            contact_extra: s.contact.as_ref().map(|c| c.save_extra()).unwrap_or_default(),
             confinement: s.confinement.as_ref().map(|c| c.save_state()).unwrap_or_default(),
             pvd: self.pvd.clone(),
             timeseries: self.csv.clone(),
@@ -409,6 +416,7 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary, RunError> {
     }
     if let Some(c) = sim.contact.as_mut() {
         c.restore_state(&ck.contact_x_build, ck.contact_rebuilds);
+        c.restore_extra(&ck.contact_extra).map_err(RunError::Resume)?;
     }
     sim.compute_forces();
     sim.work = ck.work;
@@ -677,13 +685,27 @@ pub fn check_report(cfg: &Config, d: &Derived) -> String {
     );
     line("model thickness 2√2√(K/k)", format!("{:.6e} m", d.model_thickness));
     line("node mass", format!("{:.6e} kg", d.node_mass));
-    line(
-        "contact stiffness / diameter / skin",
-        format!(
-            "{:.4e} N/m / {:.4e} m / {:.4e} m",
-            d.contact_stiffness, d.contact_diameter, d.contact_skin
-        ),
-    );
+    if cfg.contacts.kind == "triangles" {
+        line(
+            "contact modulus / edge barrier / skin",
+            format!(
+                "{:.4e} Pa / {:.4e} N/m / {:.4e} m",
+                d.contact_modulus, d.contact_stiffness, d.contact_skin
+            ),
+        );
+        line(
+            "adhesion W / friction μ",
+            format!("{:.4e} J/m² / {}", d.contact_adhesion, d.contact_friction),
+        );
+    } else {
+        line(
+            "contact stiffness / diameter / skin",
+            format!(
+                "{:.4e} N/m / {:.4e} m / {:.4e} m",
+                d.contact_stiffness, d.contact_diameter, d.contact_skin
+            ),
+        );
+    }
     line("wall stiffness", format!("{:.6e} N/m", d.wall_stiffness));
     line("stability limit 2/ω_max", format!("{:.6e} s", d.stable_time_step));
     line("time step", format!("{:.6e} s", d.time_step));

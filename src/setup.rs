@@ -4,6 +4,7 @@ use crate::config::{Config, Derived};
 use crate::confinement::SphereShell;
 use crate::contact::ContactModel;
 use crate::contact::spheres::NodeSpheres;
+use crate::contact::triangles::{TriangleContacts, TriangleParams};
 use crate::forces::ForceTerm;
 use crate::forces::seung::SeungSheet;
 use crate::lattice;
@@ -30,6 +31,18 @@ pub fn build(cfg: &Config, d: &Derived) -> Simulation {
             d.contact_diameter,
             d.contact_stiffness,
             d.contact_skin,
+        ))),
+        "triangles" => Some(Box::new(TriangleContacts::new(
+            &topo,
+            &x0,
+            TriangleParams {
+                thickness: cfg.material.thickness,
+                pressure_modulus: d.contact_modulus / cfg.material.thickness,
+                edge_stiffness: d.contact_stiffness,
+                adhesion: d.contact_adhesion,
+                friction: d.contact_friction,
+                skin: d.contact_skin,
+            },
         ))),
         _ => None,
     };

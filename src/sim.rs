@@ -29,13 +29,16 @@ use glam::DVec3;
 pub struct Energies {
     pub stretching: f64,
     pub bending: f64,
+    /// Sheet–sheet contact energy without the adhesion part.
     pub contact: f64,
+    /// Adhesion energy (negative) (J).
+    pub adhesion: f64,
     pub wall: f64,
 }
 
 impl Energies {
     pub fn potential(&self) -> f64 {
-        self.stretching + self.bending + self.contact + self.wall
+        self.stretching + self.bending + self.contact + self.adhesion + self.wall
     }
     fn add(&mut self, kind: EnergyKind, e: f64) {
         match kind {
@@ -214,7 +217,11 @@ impl Simulation {
                 Some(d) => c.update_with_displacement(x, d),
                 None => c.update(x),
             };
-            en.add(c.kind(), c.add_forces(x, f));
+            let e = c.add_forces(x, f);
+            let adh = c.adhesion_energy();
+            en.add(c.kind(), e - adh);
+            en.adhesion += adh;
+            self.dissipated += c.take_dissipation();
         }
         if let Some(c) = &mut self.confinement {
             en.add(c.kind(), c.add_forces(x, f));

@@ -7,6 +7,7 @@
 pub mod geometry;
 pub mod grid;
 pub mod spheres;
+pub mod triangles;
 
 use crate::forces::ForceTerm;
 use glam::DVec3;
@@ -42,4 +43,24 @@ pub trait ContactModel: ForceTerm {
     fn save_state(&self) -> (Vec<DVec3>, u64);
     /// Rebuild the lists exactly as they were from the saved positions.
     fn restore_state(&mut self, x_build: &[DVec3], rebuilds: u64);
+    /// Adhesion part of the energy at the last force evaluation (J).
+    fn adhesion_energy(&self) -> f64 {
+        0.0
+    }
+    /// Energy dissipated by friction since the last call (J).
+    fn take_dissipation(&mut self) -> f64 {
+        0.0
+    }
+    /// Further state for checkpoints (friction anchors), after `save_state`.
+    fn save_extra(&self) -> Vec<f64> {
+        Vec::new()
+    }
+    /// Restore what `save_extra` gave, after `restore_state`.
+    fn restore_extra(&mut self, extra: &[f64]) -> Result<(), String> {
+        if extra.is_empty() {
+            Ok(())
+        } else {
+            Err("this contact model keeps no extra state".into())
+        }
+    }
 }

@@ -1,0 +1,1163 @@
+//! Triangle self-contact (thesis §3.3, ch. 5): point–triangle and
+//! edge–edge proximity between parts of the sheet that are not nearest
+//! neighbours, with repulsion, adhesion and Coulomb friction.
+//!
+//! # The laws
+//! * **Point–triangle** (the contact surface). A node p and a triangle T
+//!   that touches neither p nor any lattice neighbour of p interact through
+//!   the midplane separation r = |n̂·(p − x_a)| (distance from p to T's
+//!   plane) where p projects into T:
+//!
+//!   `E = (A_p/2) ω(λ) U(r)`, with `U(r) = ½ k_A (h − r)²` for r < h
+//!   (repulsion, pressure k_A (h − r)) plus, with adhesion,
+//!   `−W (1 − ((r − h)/h)²)` for r < 2h (a harmonic well of depth −W per
+//!   unit area at r = h).
+//!
+//!   A_p is p's area on the flat sheet (a third of its triangles) and ω is a
+//!   smooth partition of the plane over triangles: ω = S(α/δ) S(β/δ) S(γ/δ)
+//!   of the barycentric coordinates (α, β, γ) of p's projection, with
+//!   S(x) = ½ + ¾x − ¼x³ on |x| < 1 (0 below, 1 above) and δ = 0.05. Across
+//!   a shared edge of a flat lattice the two triangles' weights sum to 1, so
+//!   every node of one layer meets the other layer exactly once and two flat
+//!   layers at separation r have energy U(r) per unit overlap area (each
+//!   layer's nodes carry half) whatever the lattice spacing; near lattice
+//!   vertices the sum reaches 1.5 on a patch of ≈ 6δ² of the area (measured:
+//!   see the tests). Sliding one flat layer over another is therefore free
+//!   of the corrugation that node spheres or unweighted pair sums give.
+//!   The forces are the exact gradient of E (including the variation of ω);
+//!   they spread on T's corners through the derivatives of the projection,
+//!   so that forces and torques balance exactly.
+//! * **Edge–edge** (the barrier). Two edges sharing no node, and not joined
+//!   by a lattice bond, repel as `½ k_e (h_e − r)²` for a closest-point
+//!   distance r < h_e = h/2. Flat layers in contact never come this close;
+//!   the barrier stops an edge from cutting through a sharp ridge, where the
+//!   face weights on the convex side fall to zero.
+//! * **Friction** (point–triangle, μ > 0). A contact that forms anchors the
+//!   projection point at its barycentric coordinates on T; the tangential
+//!   spring `½ k_t |p′ − q|²` between the projection p′ and the anchor q
+//!   (both in T's plane, k_t = (A_p/2) k_A) sticks until its force exceeds
+//!   μ times the contact's normal (repulsive) force, when the anchor slides
+//!   so that the force equals the cap. The spring energy is part of the
+//!   contact energy; the energy the slip removes is booked as dissipation,
+//!   so the energy balance stays exact. The anchors are state: they are
+//!   carried over list rebuilds and stored in checkpoints.
+//!
+//! # Broad phase
+//! A uniform grid over the nodes; for each triangle (and each edge), the
+//! nodes near its centroid give the candidates, kept when their exact
+//! distance is below the interaction range + skin. Lists are rebuilt when a
+//! node has moved more than half the skin since the last build (a distance
+//! between primitives then changes by less than the skin). Pair forces are
+//! computed in parallel over fixed chunks of the lists and scattered in
+//! chunk order, so the sums do not depend on the thread count.
+
+use super::geometry::{edge_edge_repulsion, point_triangle, segment_segment};
+use super::grid::CellGrid;
+use super::{ContactModel, ContactStats};
+use crate::forces::{EnergyKind, ForceTerm};
+use crate::par;
+use crate::topology::Topology;
+use glam::DVec3;
+use std::time::Instant;
+
+/// Width of the adhesion weights' taper in barycentric units.
+pub const TAPER: f64 = 0.15;
+
+/// Parameters of the triangle contact law.
+#[derive(Clone, Copy, Debug)]
+pub struct TriangleParams {
+    /// Sheet thickness h: repulsion for midplane separations r < h (m).
+    pub thickness: f64,
+    /// Contact pressure per unit depth k_A (N/m³): pressure k_A (h − r).
+    pub pressure_modulus: f64,
+    /// Edge–edge barrier stiffness k_e (N/m).
+    pub edge_stiffness: f64,
+    /// Adhesion energy per unit area W (J/m²); 0 for none.
+    pub adhesion: f64,
+    /// Coulomb friction coefficient μ; 0 for frictionless.
+    pub friction: f64,
+    /// Skin of the candidate lists (m).
+    pub skin: f64,
+}
+
+impl TriangleParams {
+    /// Range of the point–triangle law: h, or 2h with adhesion.
+    pub fn face_range(&self) -> f64 {
+        if self.adhesion > 0.0 {
+            2.0 * self.thickness
+        } else {
+            self.thickness
+        }
+    }
+    /// Range of the edge–edge barrier, h/2.
+    pub fn edge_range(&self) -> f64 {
+        0.5 * self.thickness
+    }
+}
+
+/// Smooth step S(x) and its derivative: 0 for x ≤ −1, 1 for x ≥ 1,
+/// ½ + ¾x − ¼x³ in between, so S(x) + S(−x) = 1.
+#[inline]
+fn smooth_step(x: f64) -> (f64, f64) {
+    if x <= -1.0 {
+        (0.0, 0.0)
+    } else if x >= 1.0 {
+        (1.0, 0.0)
+    } else {
+        (0.5 + 0.75 * x - 0.25 * x * x * x, 0.75 * (1.0 - x * x))
+    }
+}
+
+/// One point–triangle pair evaluated at the current positions.
+struct FaceEval {
+    /// Energy (repulsion + adhesion part, without friction) (J).
+    energy: f64,
+    /// Adhesion part of `energy` (J).
+    adhesion: f64,
+    /// −∂E/∂(p, a, b, c).
+    force: [DVec3; 4],
+    /// Repulsive normal force magnitude on p (N), for the friction cap.
+    normal: f64,
+    /// Barycentric coordinates of the projection (α, β, γ).
+    bary: [f64; 3],
+    /// Gradients of β and γ with respect to (p, a, b, c).
+    dbeta: [DVec3; 4],
+    dgamma: [DVec3; 4],
+    /// Triangle edges e1 = b − a, e2 = c − a.
+    e1: DVec3,
+    e2: DVec3,
+}
+
+/// Evaluate the point–triangle law for node p (area `area`) and triangle
+/// (a, b, c). `None` if the pair does not interact.
+#[inline]
+fn face_pair(p: DVec3, a: DVec3, b: DVec3, c: DVec3, area: f64, prm: &TriangleParams) -> Option<FaceEval> {
+    let h = prm.thickness;
+    // Midplane separation: the distance to the closest point of T (the
+    // plane distance where p projects inside T; C¹ everywhere off T).
+    let (q, wq) = point_triangle(p, a, b, c);
+    let dvec = p - q;
+    let r = dvec.length();
+    if r >= prm.face_range() || r == 0.0 {
+        return None;
+    }
+    let half = 0.5 * area;
+    let n = dvec / r;
+    // ∂r/∂(p, a, b, c) = n̂ (1, −w_a, −w_b, −w_c) with w the closest point's
+    // weights (the closest point itself is stationary).
+    let dr = [n, -n * wq[0], -n * wq[1], -n * wq[2]];
+    let mut force = [DVec3::ZERO; 4];
+    let (mut energy, mut normal) = (0.0, 0.0);
+    if r < h {
+        let k = half * prm.pressure_modulus;
+        let d = h - r;
+        energy = 0.5 * k * d * d;
+        normal = k * d;
+        for j in 0..4 {
+            force[j] = dr[j] * normal;
+        }
+    }
+    let need_bary = prm.adhesion > 0.0 || (prm.friction > 0.0 && normal > 0.0);
+    if !need_bary {
+        if normal == 0.0 {
+            return None;
+        }
+        return Some(FaceEval {
+            energy,
+            adhesion: 0.0,
+            force,
+            normal,
+            bary: wq,
+            dbeta: [DVec3::ZERO; 4],
+            dgamma: [DVec3::ZERO; 4],
+            e1: b - a,
+            e2: c - a,
+        });
+    }
+    // Barycentric coordinates (α, β, γ) of the projection of p onto T's
+    // plane and their gradients (module docs).
+    let u = p - a;
+    let e1 = b - a;
+    let e2 = c - a;
+    let m = e1.cross(e2);
+    let mm = m.length_squared();
+    if mm <= 1e-24 * (e1.length_squared() * e2.length_squared()) || !mm.is_finite() {
+        // A collapsed triangle: repulsion only.
+        return (normal > 0.0).then_some(FaceEval {
+            energy,
+            adhesion: 0.0,
+            force,
+            normal,
+            bary: wq,
+            dbeta: [DVec3::ZERO; 4],
+            dgamma: [DVec3::ZERO; 4],
+            e1,
+            e2,
+        });
+    }
+    let w_ = u.cross(e2);
+    let q_ = e1.cross(u);
+    let inv = 1.0 / mm;
+    let beta = w_.dot(m) * inv;
+    let gamma = q_.dot(m) * inv;
+    let alpha = 1.0 - beta - gamma;
+    let e2m = e2.cross(m);
+    let me1 = m.cross(e1);
+    let db_p = e2m * inv;
+    let db_b = (e2.cross(w_) - e2m * (2.0 * beta)) * inv;
+    let db_c = (m.cross(u) + w_.cross(e1) - me1 * (2.0 * beta)) * inv;
+    let db_a = -(db_p + db_b + db_c);
+    let dg_p = me1 * inv;
+    let dg_b = (u.cross(m) + e2.cross(q_) - e2m * (2.0 * gamma)) * inv;
+    let dg_c = (q_.cross(e1) - me1 * (2.0 * gamma)) * inv;
+    let dg_a = -(dg_p + dg_b + dg_c);
+    let dbeta = [db_p, db_a, db_b, db_c];
+    let dgamma = [dg_p, dg_a, dg_b, dg_c];
+    let mut adhesion = 0.0;
+    if prm.adhesion > 0.0 && alpha > -TAPER && beta > -TAPER && gamma > -TAPER {
+        // E_A = −(A_p/2) W ω(λ) (1 − s²), s = (r − h)/h, ω = S(α/δ)S(β/δ)S(γ/δ).
+        let (sa, dsa) = smooth_step(alpha / TAPER);
+        let (sb, dsb) = smooth_step(beta / TAPER);
+        let (sc, dsc) = smooth_step(gamma / TAPER);
+        let omega = sa * sb * sc;
+        let s_ = (r - h) / h;
+        let well = -half * prm.adhesion * (1.0 - s_ * s_);
+        let dwell = half * prm.adhesion * 2.0 * s_ / h;
+        adhesion = omega * well;
+        let wa = dsa * sb * sc / TAPER;
+        let wb = sa * dsb * sc / TAPER;
+        let wc = sa * sb * dsc / TAPER;
+        for k in 0..4 {
+            let domega = dbeta[k] * (wb - wa) + dgamma[k] * (wc - wa);
+            force[k] -= dr[k] * (omega * dwell) + domega * well;
+        }
+    }
+    if normal == 0.0 && adhesion == 0.0 {
+        return None;
+    }
+    Some(FaceEval {
+        energy: energy + adhesion,
+        adhesion,
+        force,
+        normal,
+        bary: [alpha, beta, gamma],
+        dbeta,
+        dgamma,
+        e1,
+        e2,
+    })
+}
+
+/// Tangential spring of a sticking contact: energy ½k|p′ − q|² with p′ the
+/// projection (barycentric `bary` on the triangle) and q the anchor
+/// (barycentric `anchor`). Returns (energy, −gradient on (p, a, b, c)).
+#[inline]
+fn friction_spring(ev: &FaceEval, anchor: [f64; 2], k: f64) -> (f64, [DVec3; 4]) {
+    let [_, beta, gamma] = ev.bary;
+    let db = beta - anchor[0];
+    let dg = gamma - anchor[1];
+    let s = ev.e1 * db + ev.e2 * dg;
+    let e = 0.5 * k * s.length_squared();
+    // s = Σ_k (λ_k − λ_k^q) x_k; ∂s·s/∂x_j = (λ_j − λ_j^q) s + (s·e1) ∂β/∂x_j + (s·e2) ∂γ/∂x_j.
+    let se1 = s.dot(ev.e1);
+    let se2 = s.dot(ev.e2);
+    let dl = [0.0, -(db + dg), db, dg];
+    let mut f = [DVec3::ZERO; 4];
+    for j in 0..4 {
+        f[j] = -(s * dl[j] + ev.dbeta[j] * se1 + ev.dgamma[j] * se2) * k;
+    }
+    (e, f)
+}
+
+/// Friction state of a point–triangle candidate pair.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Anchor {
+    /// Barycentric (β, γ) of the anchor point on the triangle; NaN if the
+    /// pair is not in contact.
+    bary: [f64; 2],
+}
+
+const NO_ANCHOR: Anchor = Anchor { bary: [f64::NAN; 2] };
+
+/// Wall-clock split of the last evaluations (for the benchmark).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Timings {
+    /// Seconds in list rebuilds (broad phase) so far.
+    pub broad: f64,
+    /// Seconds in pair evaluations (narrow phase) so far.
+    pub narrow: f64,
+}
+
+/// Output of one chunk of pair evaluations: scatter entries and sums.
+#[derive(Default)]
+struct ChunkOut {
+    entries: Vec<(u32, DVec3)>,
+    energy: f64,
+    adhesion: f64,
+    dissipated: f64,
+    contacts: u64,
+}
+
+pub struct TriangleContacts {
+    pub params: TriangleParams,
+    triangles: Vec<[u32; 3]>,
+    edges: Vec<[u32; 2]>,
+    /// Node areas on the flat sheet (m²).
+    area: Vec<f64>,
+    nbr_start: Vec<u32>,
+    nbr: Vec<u32>,
+    node_edges_start: Vec<u32>,
+    node_edges: Vec<u32>,
+    grid: CellGrid,
+    x_build: Vec<DVec3>,
+    /// Candidate point–triangle pairs (node, triangle), sorted by (triangle, node).
+    faces: Vec<[u32; 2]>,
+    anchors: Vec<Anchor>,
+    /// Candidate edge–edge pairs (e1 < e2), sorted.
+    edge_pairs: Vec<[u32; 2]>,
+    chunk_out: Vec<ChunkOut>,
+    chunk_pairs: Vec<Vec<[u32; 2]>>,
+    stats: ContactStats,
+    adhesion_energy: f64,
+    pending_dissipation: f64,
+    built: bool,
+    pub timings: Timings,
+}
+
+#[inline]
+fn sorted_contains(list: &[u32], j: u32) -> bool {
+    list.contains(&j)
+}
+
+impl TriangleContacts {
+    /// `reference`: flat-sheet positions (for the node areas).
+    pub fn new(topo: &Topology, reference: &[DVec3], params: TriangleParams) -> Self {
+        let n = topo.nodes;
+        let mut area = vec![0.0; n];
+        for t in &topo.triangles {
+            let [a, b, c] = t.map(|i| reference[i as usize]);
+            let ar = 0.5 * (b - a).cross(c - a).length();
+            for &i in t {
+                area[i as usize] += ar / 3.0;
+            }
+        }
+        let mut counts = vec![0u32; n + 1];
+        for e in &topo.edges {
+            counts[e[0] as usize + 1] += 1;
+            counts[e[1] as usize + 1] += 1;
+        }
+        for i in 0..n {
+            counts[i + 1] += counts[i];
+        }
+        let mut fill = counts[..n].to_vec();
+        let mut node_edges = vec![0u32; 2 * topo.edges.len()];
+        for (k, e) in topo.edges.iter().enumerate() {
+            for &i in e {
+                node_edges[fill[i as usize] as usize] = k as u32;
+                fill[i as usize] += 1;
+            }
+        }
+        TriangleContacts {
+            params,
+            triangles: topo.triangles.clone(),
+            edges: topo.edges.clone(),
+            area,
+            nbr_start: topo.nbr_start.clone(),
+            nbr: topo.nbr.clone(),
+            node_edges_start: counts,
+            node_edges,
+            grid: CellGrid::default(),
+            x_build: vec![DVec3::ZERO; n],
+            faces: Vec::new(),
+            anchors: Vec::new(),
+            edge_pairs: Vec::new(),
+            chunk_out: Vec::new(),
+            chunk_pairs: Vec::new(),
+            stats: ContactStats::default(),
+            adhesion_energy: 0.0,
+            pending_dissipation: 0.0,
+            built: false,
+            timings: Timings::default(),
+        }
+    }
+
+    fn neighbors(&self, i: u32) -> &[u32] {
+        &self.nbr[self.nbr_start[i as usize] as usize..self.nbr_start[i as usize + 1] as usize]
+    }
+
+    /// Node p is excluded from triangle t if it is a corner or a lattice
+    /// neighbour of a corner.
+    fn face_excluded(&self, p: u32, t: [u32; 3]) -> bool {
+        t.iter().any(|&c| c == p || sorted_contains(self.neighbors(c), p))
+    }
+
+    /// Edges sharing a node or joined by a bond do not interact.
+    fn edges_excluded(&self, e: [u32; 2], g: [u32; 2]) -> bool {
+        e.iter()
+            .any(|&i| g.iter().any(|&j| i == j || sorted_contains(self.neighbors(i), j)))
+    }
+
+    /// Rebuild the candidate lists from scratch.
+    pub fn rebuild(&mut self, x: &[DVec3]) {
+        let t0 = Instant::now();
+        let prm = self.params;
+        let face_cut = prm.face_range() + prm.skin;
+        let edge_cut = prm.edge_range() + prm.skin;
+        // Longest edge now: bounds the reach from a centroid/midpoint.
+        let lmax = par::chunked_max(self.edges.len(), |r| {
+            let mut m: f64 = 0.0;
+            for e in &self.edges[r] {
+                m = m.max((x[e[0] as usize] - x[e[1] as usize]).length_squared());
+            }
+            m
+        })
+        .sqrt();
+        // A projection within the taper lies at most TAPER·lmax outside T.
+        let face_reach = lmax + face_cut + TAPER * lmax;
+        let edge_reach = lmax + edge_cut;
+        let cell = face_reach.max(edge_reach);
+        self.grid.build(x, cell);
+        let nt = self.triangles.len();
+        let nc = par::chunks_for(nt);
+        let mut bufs = std::mem::take(&mut self.chunk_pairs);
+        bufs.resize_with(nc.max(par::chunks_for(self.edges.len())), Vec::new);
+        // Point–triangle candidates, per triangle in index order, nodes sorted.
+        {
+            let this = &*self;
+            let out = par::SharedMut::new(&mut bufs);
+            par::chunked_for(nt, |r| {
+                // SAFETY: each chunk writes its own buffer only.
+                let buf = unsafe { out.get(r.start / par::CHUNK) };
+                buf.clear();
+                let mut local: Vec<u32> = Vec::new();
+                for t in r {
+                    let tri = this.triangles[t];
+                    let [a, b, c] = tri.map(|i| x[i as usize]);
+                    let cen = (a + b + c) / 3.0;
+                    let rad = (a - cen).length().max((b - cen).length()).max((c - cen).length());
+                    let reach = rad + face_cut + TAPER * lmax;
+                    let reach2 = reach * reach;
+                    local.clear();
+                    this.grid.for_each_near(cen, |j, xj| {
+                        if (xj - cen).length_squared() < reach2 && !this.face_excluded(j, tri) {
+                            let (q, _) = point_triangle(xj, a, b, c);
+                            if (xj - q).length() < face_cut + TAPER * lmax {
+                                local.push(j);
+                            }
+                        }
+                    });
+                    local.sort_unstable();
+                    buf.extend(local.iter().map(|&j| [j, t as u32]));
+                }
+            });
+        }
+        let mut faces = Vec::new();
+        for b in &bufs[..nc] {
+            faces.extend_from_slice(b);
+        }
+        // Carry friction anchors over to the new list (both sorted by (t, p)).
+        if prm.friction > 0.0 {
+            let mut anchors = vec![NO_ANCHOR; faces.len()];
+            let key = |f: &[u32; 2]| (f[1], f[0]);
+            let mut k = 0;
+            for (i, f) in faces.iter().enumerate() {
+                while k < self.faces.len() && key(&self.faces[k]) < key(f) {
+                    k += 1;
+                }
+                if k < self.faces.len() && k < self.anchors.len() && self.faces[k] == *f {
+                    anchors[i] = self.anchors[k];
+                }
+            }
+            self.anchors = anchors;
+        }
+        self.faces = faces;
+        // Edge–edge candidates (e < g), per edge in index order.
+        let ne = self.edges.len();
+        let nce = par::chunks_for(ne);
+        {
+            let this = &*self;
+            let out = par::SharedMut::new(&mut bufs);
+            par::chunked_for(ne, |r| {
+                // SAFETY: each chunk writes its own buffer only.
+                let buf = unsafe { out.get(r.start / par::CHUNK) };
+                buf.clear();
+                let mut local: Vec<u32> = Vec::new();
+                for e in r {
+                    let ed = this.edges[e];
+                    let (p1, q1) = (x[ed[0] as usize], x[ed[1] as usize]);
+                    let mid = 0.5 * (p1 + q1);
+                    let reach = 0.5 * (q1 - p1).length() + 0.5 * lmax + edge_cut;
+                    let reach2 = reach * reach;
+                    local.clear();
+                    this.grid.for_each_near(mid, |j, xj| {
+                        if (xj - mid).length_squared() < reach2 {
+                            let s = this.node_edges_start[j as usize] as usize;
+                            let t = this.node_edges_start[j as usize + 1] as usize;
+                            for &g in &this.node_edges[s..t] {
+                                if g as usize > e {
+                                    local.push(g);
+                                }
+                            }
+                        }
+                    });
+                    local.sort_unstable();
+                    local.dedup();
+                    for &g in &local {
+                        let gd = this.edges[g as usize];
+                        if this.edges_excluded(ed, gd) {
+                            continue;
+                        }
+                        let (_, _, c1, c2) = segment_segment(p1, q1, x[gd[0] as usize], x[gd[1] as usize]);
+                        if (c1 - c2).length() < edge_cut {
+                            buf.push([e as u32, g]);
+                        }
+                    }
+                }
+            });
+        }
+        self.edge_pairs.clear();
+        for b in &bufs[..nce] {
+            self.edge_pairs.extend_from_slice(b);
+        }
+        self.chunk_pairs = bufs;
+        self.x_build.copy_from_slice(x);
+        self.stats.candidates = (self.faces.len() + self.edge_pairs.len()) as u64;
+        self.stats.rebuilds += 1;
+        self.built = true;
+        self.timings.broad += t0.elapsed().as_secs_f64();
+    }
+
+    /// Largest displacement of any node since the last rebuild.
+    pub fn max_displacement(&self, x: &[DVec3]) -> f64 {
+        let xb = &self.x_build;
+        par::chunked_max(x.len(), |r| {
+            let mut m: f64 = 0.0;
+            for i in r {
+                m = m.max((x[i] - xb[i]).length_squared());
+            }
+            m
+        })
+        .sqrt()
+    }
+
+    /// Number of point–triangle and edge–edge candidate pairs.
+    pub fn candidate_counts(&self) -> (usize, usize) {
+        (self.faces.len(), self.edge_pairs.len())
+    }
+
+    /// Energy by brute force over every admissible primitive pair (test
+    /// oracle independent of the lists; friction springs excluded).
+    pub fn energy_brute_force(&self, x: &[DVec3]) -> f64 {
+        let prm = &self.params;
+        let mut e = 0.0;
+        for tri in &self.triangles {
+            let [a, b, c] = tri.map(|i| x[i as usize]);
+            for p in 0..x.len() as u32 {
+                if !self.face_excluded(p, *tri)
+                    && let Some(ev) = face_pair(x[p as usize], a, b, c, self.area[p as usize], prm)
+                {
+                    e += ev.energy;
+                }
+            }
+        }
+        for (i, ed) in self.edges.iter().enumerate() {
+            for gd in &self.edges[i + 1..] {
+                if !self.edges_excluded(*ed, *gd) {
+                    let [p1, q1] = ed.map(|k| x[k as usize]);
+                    let [p2, q2] = gd.map(|k| x[k as usize]);
+                    e += edge_edge_repulsion(p1, q1, p2, q2, prm.edge_range(), prm.edge_stiffness).0;
+                }
+            }
+        }
+        e
+    }
+
+    /// Evaluate all pairs; `f` receives forces if given. With `update`, the
+    /// friction anchors advance (stick/slip) and the slip is booked.
+    fn evaluate(&mut self, x: &[DVec3], f: Option<&mut [DVec3]>, update: bool) -> f64 {
+        let t0 = Instant::now();
+        let prm = self.params;
+        let nf = self.faces.len();
+        let ne = self.edge_pairs.len();
+        let ncf = par::chunks_for(nf);
+        let nce = par::chunks_for(ne);
+        let mut outs = std::mem::take(&mut self.chunk_out);
+        outs.resize_with(ncf + nce, ChunkOut::default);
+        let friction = prm.friction > 0.0;
+        let mut anchors = std::mem::take(&mut self.anchors);
+        if friction && anchors.len() != nf {
+            anchors = vec![NO_ANCHOR; nf];
+        }
+        {
+            let this = &*self;
+            let out = par::SharedMut::new(&mut outs);
+            let anc = par::SharedMut::new(&mut anchors);
+            par::chunked_for((ncf + nce) * par::CHUNK, |r| {
+                let c = r.start / par::CHUNK;
+                // SAFETY: chunk index c is unique to this call, and so are
+                // the anchors of its pairs.
+                let o = unsafe { out.get(c) };
+                *o = ChunkOut {
+                    entries: std::mem::take(&mut o.entries),
+                    ..Default::default()
+                };
+                o.entries.clear();
+                if c < ncf {
+                    let lo = c * par::CHUNK;
+                    for k in lo..(lo + par::CHUNK).min(nf) {
+                        let [p, t] = this.faces[k];
+                        let tri = this.triangles[t as usize];
+                        let corners = tri.map(|i| x[i as usize]);
+                        let xp = x[p as usize];
+                        let ap = this.area[p as usize];
+                        let ev = face_pair(xp, corners[0], corners[1], corners[2], ap, &prm);
+                        let Some(ev) = ev else {
+                            if friction {
+                                unsafe { *anc.get(k) = NO_ANCHOR };
+                            }
+                            continue;
+                        };
+                        let mut force = ev.force;
+                        o.energy += ev.energy;
+                        o.adhesion += ev.adhesion;
+                        if ev.normal > 0.0 {
+                            o.contacts += 1;
+                        }
+                        if friction {
+                            // SAFETY: pair k belongs to this chunk.
+                            let a = unsafe { anc.get(k) };
+                            if ev.normal > 0.0 {
+                                let kt = 0.5 * ap * prm.pressure_modulus;
+                                let mut anchor = if a.bary[0].is_nan() {
+                                    [ev.bary[1], ev.bary[2]]
+                                } else {
+                                    a.bary
+                                };
+                                let (mut es, mut fs) = friction_spring(&ev, anchor, kt);
+                                let cap = prm.friction * ev.normal;
+                                let fmag = (2.0 * es * kt).sqrt();
+                                if update && fmag > cap * (1.0 + 1e-12) {
+                                    // Slide: shrink the spring to the cap along its own direction.
+                                    let scale = cap / fmag;
+                                    anchor = [
+                                        ev.bary[1] - (ev.bary[1] - anchor[0]) * scale,
+                                        ev.bary[2] - (ev.bary[2] - anchor[1]) * scale,
+                                    ];
+                                    let (es2, fs2) = friction_spring(&ev, anchor, kt);
+                                    o.dissipated += es - es2;
+                                    es = es2;
+                                    fs = fs2;
+                                }
+                                if update {
+                                    a.bary = anchor;
+                                }
+                                o.energy += es;
+                                for j in 0..4 {
+                                    force[j] += fs[j];
+                                }
+                            } else if update {
+                                *a = NO_ANCHOR;
+                            }
+                        }
+                        o.entries.push((p, force[0]));
+                        for j in 0..3 {
+                            o.entries.push((tri[j], force[j + 1]));
+                        }
+                    }
+                } else {
+                    let lo = (c - ncf) * par::CHUNK;
+                    for &[e, g] in &this.edge_pairs[lo..(lo + par::CHUNK).min(ne)] {
+                        let ed = this.edges[e as usize];
+                        let gd = this.edges[g as usize];
+                        let [p1, q1] = ed.map(|k| x[k as usize]);
+                        let [p2, q2] = gd.map(|k| x[k as usize]);
+                        let (en, fr) = edge_edge_repulsion(p1, q1, p2, q2, prm.edge_range(), prm.edge_stiffness);
+                        if en > 0.0 {
+                            o.energy += en;
+                            o.contacts += 1;
+                            o.entries.push((ed[0], fr[0]));
+                            o.entries.push((ed[1], fr[1]));
+                            o.entries.push((gd[0], fr[2]));
+                            o.entries.push((gd[1], fr[3]));
+                        }
+                    }
+                }
+            });
+        }
+        let (mut e, mut adh, mut diss, mut cnt) = (0.0, 0.0, 0.0, 0);
+        let mut f = f;
+        for o in &outs[..ncf + nce] {
+            e += o.energy;
+            adh += o.adhesion;
+            diss += o.dissipated;
+            cnt += o.contacts;
+            if let Some(f) = f.as_deref_mut() {
+                for &(i, fi) in &o.entries {
+                    f[i as usize] += fi;
+                }
+            }
+        }
+        self.chunk_out = outs;
+        if friction {
+            self.anchors = anchors;
+        }
+        if update {
+            self.stats.contacts = cnt;
+            self.adhesion_energy = adh;
+            self.pending_dissipation += diss;
+        }
+        self.timings.narrow += t0.elapsed().as_secs_f64();
+        e
+    }
+
+    /// Per-node energies: each pair's energy split equally over its nodes.
+    fn node_shares(&self, x: &[DVec3], out: &mut [f64]) {
+        let prm = &self.params;
+        for (k, &[p, t]) in self.faces.iter().enumerate() {
+            let tri = self.triangles[t as usize];
+            let corners = tri.map(|i| x[i as usize]);
+            if let Some(ev) = face_pair(
+                x[p as usize],
+                corners[0],
+                corners[1],
+                corners[2],
+                self.area[p as usize],
+                prm,
+            ) {
+                let mut e = ev.energy;
+                if prm.friction > 0.0 && ev.normal > 0.0 && k < self.anchors.len() && !self.anchors[k].bary[0].is_nan()
+                {
+                    e += friction_spring(
+                        &ev,
+                        self.anchors[k].bary,
+                        0.5 * self.area[p as usize] * prm.pressure_modulus,
+                    )
+                    .0;
+                }
+                out[p as usize] += 0.5 * e;
+                for &c in &tri {
+                    out[c as usize] += e / 6.0;
+                }
+            }
+        }
+        for &[e, g] in &self.edge_pairs {
+            let ed = self.edges[e as usize];
+            let gd = self.edges[g as usize];
+            let [p1, q1] = ed.map(|k| x[k as usize]);
+            let [p2, q2] = gd.map(|k| x[k as usize]);
+            let en = edge_edge_repulsion(p1, q1, p2, q2, prm.edge_range(), prm.edge_stiffness).0;
+            for &i in ed.iter().chain(&gd) {
+                out[i as usize] += 0.25 * en;
+            }
+        }
+    }
+
+    /// Friction anchors for checkpoints: per candidate pair (β, γ), NaN when
+    /// not in contact.
+    pub fn anchor_state(&self) -> Vec<f64> {
+        self.anchors.iter().flat_map(|a| a.bary).collect()
+    }
+}
+
+impl ForceTerm for TriangleContacts {
+    fn name(&self) -> &'static str {
+        "triangle_contacts"
+    }
+    fn kind(&self) -> EnergyKind {
+        EnergyKind::Contact
+    }
+    fn add_forces(&mut self, x: &[DVec3], f: &mut [DVec3]) -> f64 {
+        if !self.built {
+            self.rebuild(x);
+        }
+        self.evaluate(x, Some(f), true)
+    }
+    fn energy(&self, x: &[DVec3]) -> f64 {
+        // Cold path: a clone-free evaluation without state updates.
+        let prm = &self.params;
+        let mut e = 0.0;
+        for (k, &[p, t]) in self.faces.iter().enumerate() {
+            let tri = self.triangles[t as usize];
+            let corners = tri.map(|i| x[i as usize]);
+            if let Some(ev) = face_pair(
+                x[p as usize],
+                corners[0],
+                corners[1],
+                corners[2],
+                self.area[p as usize],
+                prm,
+            ) {
+                e += ev.energy;
+                if prm.friction > 0.0 && ev.normal > 0.0 && k < self.anchors.len() && !self.anchors[k].bary[0].is_nan()
+                {
+                    e += friction_spring(
+                        &ev,
+                        self.anchors[k].bary,
+                        0.5 * self.area[p as usize] * prm.pressure_modulus,
+                    )
+                    .0;
+                }
+            }
+        }
+        for &[a, b] in &self.edge_pairs {
+            let [p1, q1] = self.edges[a as usize].map(|k| x[k as usize]);
+            let [p2, q2] = self.edges[b as usize].map(|k| x[k as usize]);
+            e += edge_edge_repulsion(p1, q1, p2, q2, prm.edge_range(), prm.edge_stiffness).0;
+        }
+        e
+    }
+    fn node_energies(&self, x: &[DVec3], out: &mut [f64]) {
+        self.node_shares(x, out);
+    }
+}
+
+impl ContactModel for TriangleContacts {
+    fn update(&mut self, x: &[DVec3]) -> bool {
+        if !self.built || self.max_displacement(x) > 0.5 * self.params.skin {
+            self.rebuild(x);
+            true
+        } else {
+            false
+        }
+    }
+    fn build_positions(&self) -> Option<&[DVec3]> {
+        self.built.then_some(&self.x_build[..])
+    }
+    fn update_with_displacement(&mut self, x: &[DVec3], max_displacement: f64) -> bool {
+        if !self.built || max_displacement > 0.5 * self.params.skin {
+            self.rebuild(x);
+            true
+        } else {
+            false
+        }
+    }
+    fn stats(&self) -> ContactStats {
+        self.stats
+    }
+    fn memory_bytes(&self) -> usize {
+        self.grid.memory_bytes()
+            + 24 * self.x_build.capacity()
+            + 8 * (self.faces.capacity() + self.edge_pairs.capacity())
+            + 16 * self.anchors.capacity()
+            + 12 * self.triangles.capacity()
+            + 8 * (self.edges.capacity() + self.area.capacity() + self.node_edges.capacity())
+    }
+    fn save_state(&self) -> (Vec<DVec3>, u64) {
+        (self.x_build.clone(), self.stats.rebuilds)
+    }
+    fn restore_state(&mut self, x_build: &[DVec3], rebuilds: u64) {
+        self.faces.clear();
+        self.anchors.clear();
+        self.rebuild(x_build);
+        self.stats.rebuilds = rebuilds;
+    }
+    fn adhesion_energy(&self) -> f64 {
+        self.adhesion_energy
+    }
+    fn take_dissipation(&mut self) -> f64 {
+        std::mem::take(&mut self.pending_dissipation)
+    }
+    fn save_extra(&self) -> Vec<f64> {
+        self.anchor_state()
+    }
+    fn restore_extra(&mut self, extra: &[f64]) -> Result<(), String> {
+        if self.params.friction == 0.0 {
+            return if extra.is_empty() {
+                Ok(())
+            } else {
+                Err("friction anchors stored for a frictionless run".into())
+            };
+        }
+        if extra.len() != 2 * self.faces.len() {
+            return Err(format!(
+                "{} friction anchors stored, {} candidate pairs rebuilt",
+                extra.len() / 2,
+                self.faces.len()
+            ));
+        }
+        self.anchors = extra.chunks_exact(2).map(|c| Anchor { bary: [c[0], c[1]] }).collect();
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::forces::fd;
+    use crate::lattice::{Shape, generate, keyed_uniform};
+
+    fn params(h: f64, w: f64, mu: f64) -> TriangleParams {
+        TriangleParams {
+            thickness: h,
+            pressure_modulus: 50.0,
+            edge_stiffness: 3.0,
+            adhesion: w,
+            friction: mu,
+            skin: 0.5 * h,
+        }
+    }
+
+    fn rv(seed: u64, i: u64) -> DVec3 {
+        DVec3::new(
+            keyed_uniform(seed, 3 * i, 11),
+            keyed_uniform(seed, 3 * i + 1, 11),
+            keyed_uniform(seed, 3 * i + 2, 11),
+        )
+    }
+
+    /// Random pair: a triangle and a point above it, the projection anywhere
+    /// in and around the triangle (so the taper zone is well sampled).
+    fn random_pair(k: u64) -> [DVec3; 4] {
+        let a = rv(k, 0) * 0.2;
+        let b = DVec3::X + rv(k, 1) * 0.2;
+        let c = DVec3::new(0.5, 0.9, 0.0) + rv(k, 2) * 0.2;
+        let n = (b - a).cross(c - a).normalize();
+        let l = [
+            0.5 * (1.0 + keyed_uniform(k, 9, 1)),
+            0.5 * (1.0 + keyed_uniform(k, 10, 1)),
+        ];
+        let (beta, gamma) = (l[0] * 1.1 - 0.05, l[1] * (1.05 - l[0] * 1.1));
+        let z = 0.4 * keyed_uniform(k, 11, 1);
+        let p = a + (b - a) * beta + (c - a) * gamma + n * z;
+        [p, a, b, c]
+    }
+
+    fn fd_pair(x: [DVec3; 4], prm: &TriangleParams) -> Option<(f64, f64)> {
+        let area = 0.8;
+        let ev = face_pair(x[0], x[1], x[2], x[3], area, prm)?;
+        let e = |y: [DVec3; 4]| {
+            face_pair(y[0], y[1], y[2], y[3], area, prm)
+                .map(|v| v.energy)
+                .unwrap_or(0.0)
+        };
+        let scale = ev.force.iter().map(|v| v.length()).fold(0.0, f64::max);
+        if scale == 0.0 {
+            return None;
+        }
+        let fsum: DVec3 = ev.force.iter().copied().sum();
+        let torque: DVec3 = x.iter().zip(&ev.force).map(|(p, f)| p.cross(*f)).sum();
+        let balance = (fsum.length() + torque.length()) / scale;
+        let step = 1e-7;
+        let mut worst: f64 = 0.0;
+        for n in 0..4 {
+            for c in 0..3 {
+                let mut xp = x;
+                xp[n][c] += step;
+                let mut xm = x;
+                xm[n][c] -= step;
+                let num = -(e(xp) - e(xm)) / (2.0 * step);
+                worst = worst.max((num - ev.force[n][c]).abs() / scale);
+            }
+        }
+        Some((worst, balance))
+    }
+
+    #[test]
+    fn face_forces_are_exact_gradients_with_balanced_forces_and_torques() {
+        for (w, name) in [(0.0, "repulsion"), (7.0, "repulsion + adhesion")] {
+            let prm = params(0.3, w, 0.0);
+            let (mut checked, mut in_taper) = (0, 0);
+            for k in 0..600u64 {
+                let x = random_pair(k);
+                if let Some((err, bal)) = fd_pair(x, &prm) {
+                    assert!(err < 1e-5, "{name} case {k}: gradient error {err}");
+                    assert!(bal < 1e-10, "{name} case {k}: forces/torques unbalanced {bal}");
+                    checked += 1;
+                    let ev = face_pair(x[0], x[1], x[2], x[3], 0.8, &prm).unwrap();
+                    if w > 0.0 && ev.bary.iter().any(|&l| l.abs() < TAPER) {
+                        in_taper += 1;
+                    }
+                }
+            }
+            assert!(checked > 200, "{name}: only {checked} pairs in contact");
+            assert!(
+                w == 0.0 || in_taper > 30,
+                "{name}: only {in_taper} pairs in the adhesion taper"
+            );
+        }
+        // Degenerate: a nearly flat (sliver) triangle under strong compression.
+        let prm = params(0.3, 7.0, 0.0);
+        let x = [
+            DVec3::new(0.5, 0.02, 0.1),
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(0.5, 0.05, 0.0),
+        ];
+        let (err, _) = fd_pair(x, &prm).expect("sliver in contact");
+        assert!(err < 1e-4, "sliver: {err}");
+        // A collapsed triangle (a segment) still repels, without adhesion or NaN.
+        let x = [DVec3::new(0.5, 0.0, 0.1), DVec3::ZERO, DVec3::X, DVec3::X * 2.0];
+        let ev = face_pair(x[0], x[1], x[2], x[3], 1.0, &prm).expect("repulsion from a segment");
+        assert!(ev.adhesion == 0.0 && ev.force.iter().all(|f| f.is_finite()));
+        // (Adhesion needs the triangle's plane; with none, repulsion alone.
+        // The corners' share is not unique on a segment, the node's force is.)
+        let rep = params(0.3, 0.0, 0.0);
+        let ev = face_pair(x[0], x[1], x[2], x[3], 1.0, &rep).unwrap();
+        let sum: DVec3 = ev.force.iter().copied().sum();
+        assert!(sum.length() < 1e-12 * ev.force[0].length());
+        for c in 0..3 {
+            let e = |d: f64| {
+                let mut p = x[0];
+                p[c] += d;
+                face_pair(p, x[1], x[2], x[3], 1.0, &rep).unwrap().energy
+            };
+            let num = -(e(1e-7) - e(-1e-7)) / 2e-7;
+            assert!(
+                (num - ev.force[0][c]).abs() < 1e-6 * ev.force[0].length(),
+                "collapsed triangle"
+            );
+        }
+    }
+
+    #[test]
+    fn friction_spring_is_the_gradient_of_its_energy() {
+        let prm = params(0.3, 0.0, 0.5);
+        let mut checked = 0;
+        for k in 0..200u64 {
+            let x = random_pair(k);
+            let Some(ev) = face_pair(x[0], x[1], x[2], x[3], 0.8, &prm) else {
+                continue;
+            };
+            let anchor = [
+                ev.bary[1] + 0.05 * keyed_uniform(k, 1, 5),
+                ev.bary[2] + 0.05 * keyed_uniform(k, 2, 5),
+            ];
+            let kt = 2.0;
+            let (_, f) = friction_spring(&ev, anchor, kt);
+            let e = |y: [DVec3; 4]| {
+                face_pair(y[0], y[1], y[2], y[3], 0.8, &prm)
+                    .map(|v| friction_spring(&v, anchor, kt).0)
+                    .unwrap()
+            };
+            let scale = f.iter().map(|v| v.length()).fold(0.0, f64::max);
+            let fsum: DVec3 = f.iter().copied().sum();
+            let torque: DVec3 = x.iter().zip(&f).map(|(p, q)| p.cross(*q)).sum();
+            assert!(fsum.length() < 1e-10 * scale && torque.length() < 1e-9 * scale);
+            for n in 0..4 {
+                for c in 0..3 {
+                    let (mut xp, mut xm) = (x, x);
+                    xp[n][c] += 1e-7;
+                    xm[n][c] -= 1e-7;
+                    let num = -(e(xp) - e(xm)) / 2e-7;
+                    assert!((num - f[n][c]).abs() < 1e-5 * scale, "case {k}");
+                }
+            }
+            checked += 1;
+        }
+        assert!(checked > 50);
+    }
+
+    /// A sheet folded over itself (two layers about 0.8 h apart).
+    fn folded(h: f64) -> (Topology, Vec<DVec3>, Vec<DVec3>) {
+        let m = generate(
+            Shape::Rectangle {
+                width: 1.0,
+                height: 0.5,
+            },
+            0.1,
+            0.0,
+        );
+        let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
+        let x: Vec<DVec3> = m
+            .reference
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let i = i as u64;
+                let q = if p.x > 0.0 {
+                    DVec3::new(-p.x + 0.03, p.y + 0.02, 0.8 * h)
+                } else {
+                    *p
+                };
+                q + 0.01 * DVec3::new(keyed_uniform(3, 0, i), keyed_uniform(3, 1, i), keyed_uniform(3, 2, i))
+            })
+            .collect();
+        (topo, m.reference, x)
+    }
+
+    #[test]
+    fn sheet_contact_forces_are_the_energy_gradient_and_lists_are_complete() {
+        let h = 0.1;
+        for w in [0.0, 2.0] {
+            let (topo, x0, x) = folded(h);
+            let mut c = TriangleContacts::new(&topo, &x0, params(h, w, 0.0));
+            c.rebuild(&x);
+            let nodes: Vec<usize> = (0..x.len()).step_by(3).collect();
+            let err = fd::max_rel_error(&mut c, &x, &nodes, 1e-7);
+            assert!(err < 1e-5, "W = {w}: relative error {err}");
+            assert!(c.stats().contacts > 20, "W = {w}: {} contacts", c.stats().contacts);
+            let brute = c.energy_brute_force(&x);
+            let e = c.energy(&x);
+            assert!(
+                (e - brute).abs() <= 1e-12 * brute.abs(),
+                "lists miss pairs: {e} vs {brute}"
+            );
+            if w > 0.0 {
+                assert!(c.adhesion_energy() < 0.0);
+            }
+        }
+    }
+
+    /// Two flat square patches, the upper one rotated and on its own
+    /// lattice, at midplane separation `z`.
+    fn two_layers(a_low: f64, a_up: f64, angle: f64, z: f64) -> (Topology, Vec<DVec3>, f64) {
+        let low = generate(
+            Shape::Rectangle {
+                width: 4.0,
+                height: 4.0,
+            },
+            a_low,
+            0.0,
+        );
+        let up = generate(
+            Shape::Rectangle {
+                width: 6.0,
+                height: 6.0,
+            },
+            a_up,
+            angle,
+        );
+        let n0 = low.node_count() as u32;
+        let mut tris = low.triangles.clone();
+        tris.extend(up.triangles.iter().map(|t| t.map(|i| i + n0)));
+        let mut x = low.reference.clone();
+        x.extend(up.reference.iter().map(|p| *p + DVec3::new(0.013, 0.029, z)));
+        let topo = Topology::build(x.len(), &tris).unwrap();
+        let area_low: f64 = low
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| low.reference[i as usize]);
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .sum();
+        (topo, x, area_low)
+    }
+
+    #[test]
+    fn two_flat_layers_at_separation_h_gain_w_per_unit_overlap_area() {
+        let (h, w) = (0.05, 3.0);
+        for (a_low, a_up, angle) in [
+            (0.1, 0.1, 0.0),
+            (0.1, 0.1, 0.37),
+            (0.1, 0.05, 0.21),
+            (0.05, 0.1, 1.1),
+            (0.07, 0.13, 0.6),
+        ] {
+            let (topo, x, overlap) = two_layers(a_low, a_up, angle, h);
+            let mut c = TriangleContacts::new(&topo, &x, params(h, w, 0.0));
+            c.rebuild(&x);
+            let mut f = vec![DVec3::ZERO; x.len()];
+            let e = c.add_forces(&x, &mut f);
+            let ratio = e / (-w * overlap);
+            assert!(
+                (ratio - 1.0).abs() < 0.03,
+                "a = {a_low}/{a_up}, angle {angle}: E/(−W A) = {ratio}"
+            );
+            assert!(
+                (c.adhesion_energy() - e).abs() < 1e-12 * e.abs(),
+                "at r = h all the energy is adhesion"
+            );
+        }
+    }
+}
