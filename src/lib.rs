@@ -20,6 +20,7 @@ pub mod confinement;
 pub mod contact;
 pub mod forces;
 pub mod lattice;
+pub mod mesh;
 pub mod minimize;
 pub mod output;
 pub mod par;

@@ -14,7 +14,7 @@ fn tmpdir(name: &str) -> PathBuf {
 /// An ~8000-node square sheet crumpled fast (0.009 h per step) to Φ = 0.3,
 /// so that contacts, list rebuilds and every parallel loop (more than one
 /// chunk per colour) are exercised.
-fn fast_crumple() -> Config {
+fn fast_crumple(contacts: &str) -> Config {
     let text = r#"
 [material]
 youngs_modulus = 1e9
@@ -25,8 +25,7 @@ shape = "square"
 side = 9.4e-3
 nodes_across = 95
 seed = 3
-[contacts]
-kind = "spheres"
+CONTACTS
 [confinement]
 kind = "sphere"
 shrink_speed = 40.0
@@ -36,7 +35,7 @@ damping = 1e5
 [output]
 snapshot_interval = 2000
 "#;
-    Config::from_toml(text).unwrap()
+    Config::from_toml(&text.replace("CONTACTS", contacts)).unwrap()
 }
 
 fn run_with_threads(cfg: &Config, threads: usize, dir: &std::path::Path) -> crumple::run::Summary {
@@ -58,11 +57,20 @@ fn run_with_threads(cfg: &Config, threads: usize, dir: &std::path::Path) -> crum
 }
 
 #[test]
-fn crumpling_energy_balances_and_is_thread_count_independent() {
-    let cfg = fast_crumple();
+fn crumpling_with_triangle_contacts_and_friction_balances_and_is_thread_count_independent() {
+    check_crumpling(fast_crumple("[contacts]\nkind = \"triangles\"\nfriction = 0.3"));
+}
+
+#[test]
+fn crumpling_with_node_spheres_balances_and_is_thread_count_independent() {
+    check_crumpling(fast_crumple("[contacts]\nkind = \"spheres\""));
+}
+
+fn check_crumpling(cfg: Config) {
     let d = cfg.derive().unwrap();
     assert!(d.nodes > 8000, "{} nodes", d.nodes);
-    let (d1, d2) = (tmpdir("t1"), tmpdir("t2"));
+    let tag = cfg.contacts.kind.clone();
+    let (d1, d2) = (tmpdir(&format!("{tag}1")), tmpdir(&format!("{tag}2")));
     let s1 = run_with_threads(&cfg, 1, &d1);
     let s2 = run_with_threads(&cfg, 2, &d2);
     assert_eq!(s1.steps, s2.steps);
@@ -85,13 +93,36 @@ fn crumpling_energy_balances_and_is_thread_count_independent() {
     assert!(std::fs::read(d1.join("timeseries.csv")).unwrap().len() > 1000);
     let snaps = common::assert_same_outputs(&d1, &d2);
     assert!(snaps >= 3);
+    if tag == "triangles" {
+        // No pass-through: at every snapshot (the last at Φ = 0.3), an exact
+        // triangle–triangle intersection test independent of the contact
+        // code finds no intersecting pair of triangles sharing no node.
+        let mut checked = 0;
+        for e in std::fs::read_dir(d1.join("snapshots")).unwrap() {
+            let p = e.unwrap().path();
+            let bytes = std::fs::read(&p).unwrap();
+            let m = crumple::mesh::import::parse_vtu(&bytes, &Default::default())
+                .unwrap()
+                .mesh;
+            let bad = crumple::mesh::tri_intersect::find_intersecting_pairs(&m.positions, &m.triangles);
+            assert!(
+                bad.is_empty(),
+                "{}: {} intersecting triangle pairs, e.g. {:?}",
+                p.display(),
+                bad.len(),
+                &bad[..bad.len().min(3)]
+            );
+            checked += 1;
+        }
+        assert!(checked >= 3);
+    }
     // A different seed gives a different trajectory.
     let mut cfg3 = cfg.clone();
     cfg3.sheet.seed = 4;
     cfg3.run.max_steps = Some(2000);
     let mut cfg1 = cfg.clone();
     cfg1.run.max_steps = Some(2000);
-    let (d3, d4) = (tmpdir("t3"), tmpdir("t4"));
+    let (d3, d4) = (tmpdir(&format!("{tag}3")), tmpdir(&format!("{tag}4")));
     run_with_threads(&cfg3, 2, &d3);
     run_with_threads(&cfg1, 2, &d4);
     assert!(std::fs::read(d3.join("timeseries.csv")).unwrap() != std::fs::read(d4.join("timeseries.csv")).unwrap());

@@ -292,9 +292,11 @@ pub struct Timings {
 #[derive(Default)]
 struct ChunkOut {
     entries: Vec<(u32, DVec3)>,
+    /// Friction spring forces, kept apart for the dissipation books.
+    springs: Vec<(u32, DVec3)>,
     energy: f64,
+    spring_energy: f64,
     adhesion: f64,
-    dissipated: f64,
     contacts: u64,
 }
 
@@ -320,6 +322,11 @@ pub struct TriangleContacts {
     stats: ContactStats,
     adhesion_energy: f64,
     pending_dissipation: f64,
+    /// Positions, friction spring forces and spring energy at the last
+    /// updating evaluation (for the friction dissipation).
+    spring_prev: Option<(Vec<DVec3>, Vec<DVec3>, f64)>,
+    spring_scratch: Vec<DVec3>,
+    sum_scratch: Vec<f64>,
     built: bool,
     pub timings: Timings,
 }
@@ -376,6 +383,9 @@ impl TriangleContacts {
             stats: ContactStats::default(),
             adhesion_energy: 0.0,
             pending_dissipation: 0.0,
+            spring_prev: None,
+            spring_scratch: Vec::new(),
+            sum_scratch: vec![0.0; par::chunks_for(n)],
             built: false,
             timings: Timings::default(),
         }
@@ -599,9 +609,11 @@ impl TriangleContacts {
                 let o = unsafe { out.get(c) };
                 *o = ChunkOut {
                     entries: std::mem::take(&mut o.entries),
+                    springs: std::mem::take(&mut o.springs),
                     ..Default::default()
                 };
                 o.entries.clear();
+                o.springs.clear();
                 if c < ncf {
                     let lo = c * par::CHUNK;
                     for k in lo..(lo + par::CHUNK).min(nf) {
@@ -617,7 +629,7 @@ impl TriangleContacts {
                             }
                             continue;
                         };
-                        let mut force = ev.force;
+                        let force = ev.force;
                         o.energy += ev.energy;
                         o.adhesion += ev.adhesion;
                         if ev.normal > 0.0 {
@@ -643,17 +655,15 @@ impl TriangleContacts {
                                         ev.bary[1] - (ev.bary[1] - anchor[0]) * scale,
                                         ev.bary[2] - (ev.bary[2] - anchor[1]) * scale,
                                     ];
-                                    let (es2, fs2) = friction_spring(&ev, anchor, kt);
-                                    o.dissipated += es - es2;
-                                    es = es2;
-                                    fs = fs2;
+                                    (es, fs) = friction_spring(&ev, anchor, kt);
                                 }
                                 if update {
                                     a.bary = anchor;
                                 }
-                                o.energy += es;
-                                for j in 0..4 {
-                                    force[j] += fs[j];
+                                o.spring_energy += es;
+                                o.springs.push((p, fs[0]));
+                                for j in 0..3 {
+                                    o.springs.push((tri[j], fs[j + 1]));
                                 }
                             } else if update {
                                 *a = NO_ANCHOR;
@@ -684,19 +694,49 @@ impl TriangleContacts {
                 }
             });
         }
-        let (mut e, mut adh, mut diss, mut cnt) = (0.0, 0.0, 0.0, 0);
+        let (mut e, mut e_spring, mut adh, mut cnt) = (0.0, 0.0, 0.0, 0);
         let mut f = f;
         for o in &outs[..ncf + nce] {
             e += o.energy;
+            e_spring += o.spring_energy;
             adh += o.adhesion;
-            diss += o.dissipated;
             cnt += o.contacts;
             if let Some(f) = f.as_deref_mut() {
-                for &(i, fi) in &o.entries {
+                for &(i, fi) in o.entries.iter().chain(&o.springs) {
                     f[i as usize] += fi;
                 }
             }
         }
+        if friction && update {
+            // Friction dissipation = −(work of the spring forces as the
+            // integrator applies them (trapezoidal, F_n and F_{n+1} over
+            // x_{n+1} − x_n) + change of the stored spring energy).
+            let mut fs = std::mem::take(&mut self.spring_scratch);
+            fs.clear();
+            fs.resize(x.len(), DVec3::ZERO);
+            for o in &outs[..ncf] {
+                for &(i, fi) in &o.springs {
+                    fs[i as usize] += fi;
+                }
+            }
+            if let Some((xp, fp, ep)) = &mut self.spring_prev {
+                let work = par::chunked_sum(x.len(), &mut self.sum_scratch, |r| {
+                    let mut w = 0.0;
+                    for i in r {
+                        w += 0.5 * (fp[i] + fs[i]).dot(x[i] - xp[i]);
+                    }
+                    w
+                });
+                self.pending_dissipation -= work + (e_spring - *ep);
+                xp.copy_from_slice(x);
+                std::mem::swap(fp, &mut fs);
+                *ep = e_spring;
+                self.spring_scratch = fs;
+            } else {
+                self.spring_prev = Some((x.to_vec(), fs, e_spring));
+            }
+        }
+        e += e_spring;
         self.chunk_out = outs;
         if friction {
             self.anchors = anchors;
@@ -704,7 +744,6 @@ impl TriangleContacts {
         if update {
             self.stats.contacts = cnt;
             self.adhesion_energy = adh;
-            self.pending_dissipation += diss;
         }
         self.timings.narrow += t0.elapsed().as_secs_f64();
         e
