@@ -343,7 +343,9 @@ impl Simulation {
         if !std::mem::take(&mut self.pending) {
             return;
         }
-        let kick = 0.5 * self.dt / self.mass;
+        // The same rounding as in `step` (inv_m · Δt/2), so that a synced
+        // and a fused closing half step give the same bits.
+        let kick = (1.0 / self.mass) * (0.5 * self.dt);
         let half_m = 0.5 * self.mass;
         let n = self.v.len();
         let bath = self.half_step_bath(self.step.wrapping_sub(1), 1);

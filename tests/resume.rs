@@ -13,9 +13,11 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 /// A small crumpling run (~1000 nodes, ~56k steps, a few seconds) with
-/// frequent snapshots and checkpoints.
+/// frequent snapshots and checkpoints, and friction (so that the friction
+/// anchors must survive the checkpoints).
 fn small_config() -> PathBuf {
     let text = include_str!("../examples/crumple.toml")
+        .replacen("# friction = 0.0", "friction = 0.3 #", 1)
         .replacen("nodes_across = 56", "nodes_across = 30", 1)
         .replacen("side = 5.5e-3", "side = 2.9e-3", 1)
         .replacen(
