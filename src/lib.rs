@@ -7,6 +7,8 @@
 //! * [`sim`]: state arrays, the integrator and the energy books;
 //! * [`config`], [`setup`]: TOML configuration, validation, construction;
 //! * [`run`], [`output`]: the run loop with its observers and files;
+//! * [`analysis`]: curvature, strain, facets, fits, focusing (numerics);
+//!   [`plot`]: PNG figures (charts, material maps, 3D renders), std only;
 //! * [`bench`]: throughput measurements.
 //!
 //! Parallel loops go through [`par`], which makes every result independent
@@ -23,6 +25,7 @@ pub mod lattice;
 pub mod minimize;
 pub mod output;
 pub mod par;
+pub mod plot;
 pub mod run;
 pub mod setup;
 pub mod sim;
