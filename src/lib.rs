@@ -15,6 +15,7 @@
 //! of the number of threads.
 
 pub mod analysis;
+pub mod analyze;
 pub mod bench;
 pub mod checkpoint;
 pub mod config;

@@ -225,29 +225,16 @@ impl Observer {
         if !self.snapshots {
             return Ok(());
         }
-        let n = s.nodes();
-        let node_area = self.area / n as f64;
-        let mut stretch = vec![0.0; n];
-        let mut bend = vec![0.0; n];
-        for t in &s.elastic {
-            t.node_energies_split(&s.x, &mut stretch, &mut bend);
-        }
-        stretch.iter_mut().for_each(|e| *e /= node_area);
-        bend.iter_mut().for_each(|e| *e /= node_area);
-        let total: Vec<f64> = stretch.iter().zip(&bend).map(|(a, b)| a + b).collect();
+        // Energy densities, curvatures, strain (serial: same bits for any thread count).
+        let nf = crate::analyze::fields::NodeFields::compute(&s.x, &s.x0, &s.topo.triangles, &s.elastic);
         let disp: Vec<DVec3> = s.x.iter().zip(&s.x0).map(|(a, b)| *a - *b).collect();
-        let doc = vtk::vtu(
-            &s.x,
-            &s.topo.triangles,
-            &[
-                vtk::Field::Vector("displacement", &disp),
-                vtk::Field::Vector("velocity", &s.v),
-                vtk::Field::Vector("reference", &s.x0),
-                vtk::Field::Scalar("energy_density", &total),
-                vtk::Field::Scalar("stretching_energy_density", &stretch),
-                vtk::Field::Scalar("bending_energy_density", &bend),
-            ],
-        );
+        let mut fields = vec![
+            vtk::Field::Vector("displacement", &disp),
+            vtk::Field::Vector("velocity", &s.v),
+            vtk::Field::Vector("reference", &s.x0),
+        ];
+        fields.extend(nf.vtk_fields());
+        let doc = vtk::vtu(&s.x, &s.topo.triangles, &fields);
         let path = self.dir.join(&name);
         output::write_atomic(&path, doc.as_bytes()).map_err(io(&path))?;
         self.pvd.push((s.time, name));
@@ -292,7 +279,7 @@ pub fn prepare_dir(dir: &Path, overwrite: bool) -> Result<(), RunError> {
     Ok(())
 }
 
-/// Bytes the planned outputs will take: snapshots (about 250 B per node
+/// Bytes the planned outputs will take: snapshots (about 320 B per node
 /// each, base64 included), a checkpoint (72 B per node) and the time series.
 pub fn planned_output_bytes(cfg: &Config, d: &Derived) -> u64 {
     let snaps = if cfg.output.snapshots {
@@ -301,7 +288,7 @@ pub fn planned_output_bytes(cfg: &Config, d: &Derived) -> u64 {
         0
     };
     let rows = d.steps / d.timeseries_interval + 2;
-    snaps * 250 * d.nodes as u64 + 2 * 72 * d.nodes as u64 + rows * 400
+    snaps * 320 * d.nodes as u64 + 2 * 72 * d.nodes as u64 + rows * 400
 }
 
 /// A warning when the free disk space at `dir` is below the planned output size.

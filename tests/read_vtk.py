@@ -46,12 +46,24 @@ def check_vtu(path, nodes):
         comps = int(da.get("NumberOfComponents"))
         if len(v) != comps * npts:
             raise SystemExit(f"{path}: field {da.get('Name')} has {len(v)} values")
-        if not all(math.isfinite(x) for x in v):
-            raise SystemExit(f"{path}: field {da.get('Name')} not finite")
         fields[da.get("Name")] = v
-    for need in ["displacement", "velocity", "reference", "energy_density"]:
-        if need not in fields:
-            raise SystemExit(f"{path}: missing field {need}")
+    need = ["displacement", "velocity", "reference", "energy_density",
+            "stretching_energy_density", "bending_energy_density", "mean_curvature",
+            "gaussian_curvature", "boundary", "strain_trace", "strain_det", "strain_equivalent"]
+    for n in need:
+        if n not in fields:
+            raise SystemExit(f"{path}: missing field {n}")
+    boundary = fields["boundary"]
+    if set(boundary) - {0.0, 1.0} or not any(boundary):
+        raise SystemExit(f"{path}: boundary flag is not 0/1 or flags no node")
+    # Curvatures are NaN exactly on the boundary nodes; everything else is finite.
+    for name, v in fields.items():
+        if name in ("mean_curvature", "gaussian_curvature"):
+            for x, b in zip(v, boundary):
+                if math.isfinite(x) == (b == 1.0):
+                    raise SystemExit(f"{path}: {name} must be NaN exactly on boundary nodes")
+        elif not all(math.isfinite(x) for x in v):
+            raise SystemExit(f"{path}: field {name} not finite")
     ref, disp = fields["reference"], fields["displacement"]
     err = max(abs(p - r - d) for p, r, d in zip(pts, ref, disp))
     scale = max(abs(p) for p in pts)
