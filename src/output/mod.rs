@@ -3,6 +3,7 @@
 //! then rename), so an interrupted run never leaves a half-written one.
 
 pub mod vtk;
+pub mod vtu_read;
 
 use std::io::Write;
 use std::path::Path;
