@@ -30,6 +30,7 @@ pub mod plot;
 pub mod run;
 pub mod setup;
 pub mod sim;
+pub mod sweep;
 pub mod theory;
 pub mod thermostat;
 pub mod topology;

@@ -46,6 +46,82 @@ enum Cmd {
         #[arg(long)]
         stop_at_step: Option<u64>,
     },
+    /// Analyse a run folder, a snapshot (.vtu) or a sweep folder: figures
+    /// (PNG), the numbers behind each (CSV) and analysis.json, written into
+    /// RUN_DIR/analysis/ (or --out).
+    Analyze {
+        /// Run folder, snapshot .vtu inside one, or sweep folder.
+        path: PathBuf,
+        /// Analyse this snapshot instead of the last one.
+        #[arg(long)]
+        snapshot: Option<PathBuf>,
+        /// Analyse the snapshot of this step instead of the last one.
+        #[arg(long)]
+        step: Option<u64>,
+        /// Output folder (default: analysis/ inside the run or sweep folder).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        /// Lower end of the R/R0 range of the energy fit (default: R/R0 at Φ = 0.3, or the smallest reached).
+        #[arg(long)]
+        range_lo: Option<f64>,
+        /// Upper end of the R/R0 range of the energy fit (default 0.4).
+        #[arg(long)]
+        range_hi: Option<f64>,
+        /// Field colouring the 3D picture: mean_curvature, gaussian_curvature,
+        /// energy_density, stretching_energy_density, bending_energy_density,
+        /// strain_equivalent, strain_trace, displacement, height, curvature_sign, facets.
+        #[arg(long, default_value = "mean_curvature")]
+        field: String,
+        /// Curvature threshold of the facet segmentation, 1/m (thesis: 0).
+        #[arg(long, default_value_t = 0.0)]
+        threshold: f64,
+        /// Smallest relative facet size x = √area/L kept (thesis: 0.01).
+        #[arg(long, default_value_t = 0.01)]
+        min_size: f64,
+        /// Watershed merge depth, in lattice constants.
+        #[arg(long, default_value_t = 2.0)]
+        min_depth: f64,
+        /// Lower energy density (J/m²) of the focusing fit (default: where φ_A = 0.5).
+        #[arg(long)]
+        focus_lo: Option<f64>,
+        /// Upper energy density (J/m²) of the focusing fit (default: where φ_A = 0.01).
+        #[arg(long)]
+        focus_hi: Option<f64>,
+        /// Picture size WIDTHxHEIGHT in pixels.
+        #[arg(long, default_value = "1200x900")]
+        size: String,
+        /// Sweeps: confining force (N) at which R is read (default: half the
+        /// largest force every run reached).
+        #[arg(long)]
+        force: Option<f64>,
+        /// Skip the facet size over all snapshots (fig. 4.6a).
+        #[arg(long)]
+        no_series: bool,
+        /// Sweeps: also analyse every member run.
+        #[arg(long)]
+        members: bool,
+    },
+    /// Run one config over the cartesian product of parameter values, each
+    /// member in its own run folder, several at once.
+    Sweep {
+        /// Base TOML config (the embedded default if none is given).
+        config: Option<PathBuf>,
+        /// KEY=V1,V2,… (a dotted config key); repeat for a product.
+        #[arg(long = "param", required = true)]
+        params: Vec<String>,
+        /// Output folder.
+        #[arg(short, long)]
+        out: PathBuf,
+        /// Members run at once (default: as many as threads).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Replace an existing sweep folder.
+        #[arg(long)]
+        overwrite: bool,
+        /// No per-member lines.
+        #[arg(short, long)]
+        quiet: bool,
+    },
     /// Validate a config and print the derived quantities; runs nothing.
     Check {
         /// TOML config file (the embedded default if none is given).
@@ -113,6 +189,69 @@ fn main() -> ExitCode {
 
 fn dispatch(cmd: Cmd) -> ExitCode {
     match cmd {
+        Cmd::Analyze {
+            path,
+            snapshot,
+            step,
+            out,
+            range_lo,
+            range_hi,
+            field,
+            threshold,
+            min_size,
+            min_depth,
+            focus_lo,
+            focus_hi,
+            size,
+            force,
+            no_series,
+            members,
+        } => {
+            let Some(image) = size
+                .split_once('x')
+                .and_then(|(w, h)| Some((w.trim().parse().ok()?, h.trim().parse().ok()?)))
+            else {
+                eprintln!("error: --size {size}: expected WIDTHxHEIGHT, e.g. 1200x900");
+                return ExitCode::from(EXIT_INPUT);
+            };
+            let opts = crumple::analyze::AnalyzeOptions {
+                snapshot,
+                step,
+                out,
+                range: (range_lo, range_hi),
+                field,
+                threshold,
+                min_relative_size: min_size,
+                min_depth,
+                focus_range: (focus_lo, focus_hi),
+                image,
+                force,
+                series: !no_series,
+                members,
+            };
+            match crumple::analyze::analyze(&path, &opts) {
+                Ok(o) => {
+                    print!("{}", crumple::analyze::summary_text(&o));
+                    ExitCode::SUCCESS
+                }
+                Err(e @ crumple::analyze::AnalyzeError::Input(_)) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(EXIT_INPUT)
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Cmd::Sweep {
+            config,
+            params,
+            out,
+            jobs,
+            overwrite,
+            quiet,
+        } => sweep(config, params, out, jobs, overwrite, quiet),
         Cmd::DefaultConfig => {
             print!("{DEFAULT_CONFIG}");
             ExitCode::SUCCESS
@@ -256,6 +395,81 @@ fn report(
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+fn sweep(
+    config: Option<PathBuf>,
+    params: Vec<String>,
+    out: PathBuf,
+    jobs: Option<usize>,
+    overwrite: bool,
+    quiet: bool,
+) -> ExitCode {
+    use crumple::sweep::{SweepError, SweepOptions, expand, parse_param, run_sweep};
+    let fail = |e: SweepError| {
+        eprintln!("error: {e}");
+        ExitCode::from(match e {
+            SweepError::Input(_) => EXIT_INPUT,
+            SweepError::Io { .. } => 1,
+        })
+    };
+    let base = match &config {
+        Some(p) => match std::fs::read_to_string(p) {
+            Ok(t) => t,
+            Err(e) => {
+                eprintln!("error: cannot read {}: {e}", p.display());
+                return ExitCode::from(EXIT_INPUT);
+            }
+        },
+        None => DEFAULT_CONFIG.to_string(),
+    };
+    let params = match params.iter().map(|p| parse_param(p)).collect::<Result<Vec<_>, _>>() {
+        Ok(p) => p,
+        Err(e) => return fail(e),
+    };
+    if jobs == Some(0) {
+        eprintln!("error: --jobs must be ≥ 1");
+        return ExitCode::from(EXIT_INPUT);
+    }
+    let members = match expand(&base, &params) {
+        Ok(m) => m,
+        Err(e) => return fail(e),
+    };
+    let threads = rayon::current_num_threads();
+    let opts = SweepOptions {
+        jobs: jobs.unwrap_or(threads).min(members.len()),
+        threads,
+        overwrite,
+        quiet,
+    };
+    if !quiet {
+        eprintln!(
+            "crumple sweep: {} members, {} at a time, {} thread(s) each, into {}",
+            members.len(),
+            opts.jobs.max(1),
+            (threads / opts.jobs.max(1)).max(1),
+            out.display()
+        );
+    }
+    let label = config
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| "(embedded default)".into());
+    match run_sweep(&label, &params, &members, &out, &opts) {
+        Ok(r) => {
+            for (name, status) in &r.statuses {
+                println!("{name}: {status}");
+            }
+            if r.interrupted {
+                eprintln!("the sweep was interrupted; interrupted members continue with `crumple resume DIR/NAME`");
+                ExitCode::from(EXIT_INTERRUPTED)
+            } else if r.blown_up {
+                ExitCode::from(EXIT_BLOWUP)
+            } else {
+                ExitCode::SUCCESS
+            }
+        }
+        Err(e) => fail(e),
     }
 }
 

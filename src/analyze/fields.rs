@@ -261,10 +261,10 @@ mod tests {
             }
             // Boundary: NaN exactly on the flagged nodes, flagged = the rim.
             let topo = crate::analysis::mesh::boundary_nodes(m.node_count(), &m.triangles);
-            for i in 0..m.node_count() {
-                assert_eq!(f.boundary[i] == 1.0, topo[i]);
-                assert_eq!(f.mean_curvature[i].is_nan(), topo[i]);
-                assert_eq!(f.gaussian_curvature[i].is_nan(), topo[i]);
+            for (i, &b) in topo.iter().enumerate() {
+                assert_eq!(f.boundary[i] == 1.0, b);
+                assert_eq!(f.mean_curvature[i].is_nan(), b);
+                assert_eq!(f.gaussian_curvature[i].is_nan(), b);
             }
         }
     }

@@ -363,8 +363,16 @@ pub fn linear_ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
     let step = nice_step(hi - lo, target);
     let k0 = (lo / step - 1e-9).ceil() as i64;
     let k1 = (hi / step + 1e-9).floor() as i64;
+    // The double nearest to the decimal tick (3 × 0.2 is 0.6000000000000001).
     (k0..=k1.min(k0 + 1000))
-        .map(|k| if k == 0 { 0.0 } else { k as f64 * step })
+        .map(|k| {
+            if k == 0 {
+                0.0
+            } else {
+                let v = k as f64 * step;
+                format!("{v:.12e}").parse().unwrap_or(v)
+            }
+        })
         .collect()
 }
 
@@ -976,6 +984,10 @@ mod tests {
         assert_eq!(nice_step(7.0, 2), 5.0);
         let t = linear_ticks(0.0, 1.0, 5);
         assert_eq!(format_ticks(&t, 0.2), vec!["0", "0.2", "0.4", "0.6", "0.8", "1.0"]);
+        // Tick values are the doubles nearest to their decimal form (3 × 0.2
+        // would be 0.6000000000000001), which the log-axis fallback prints plainly.
+        assert_eq!(t, vec![0.0, 0.2, 0.4, 0.6, 0.8, 1.0]);
+        assert_eq!(log_ticks(0.33, 1.0).0, vec![0.4, 0.6, 0.8, 1.0]);
         assert_eq!(format_ticks(&[0.0, 2e5, 4e5], 2e5), vec!["0", "2e5", "4e5"]);
         assert_eq!(
             format_ticks(&[5e-5, 1e-4, 1.5e-4], 5e-5),
