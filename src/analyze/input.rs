@@ -172,20 +172,29 @@ pub fn interpolate(x: &[f64], y: &[f64], x0: f64) -> f64 {
     a.1 + (b.1 - a.1) * (x0 - a.0) / (b.0 - a.0)
 }
 
-/// The value of `y` where `f` first reaches `level` (rows in time order),
-/// linearly interpolated between the two rows around the crossing; `NaN`
-/// if `f` never reaches it.
-pub fn at_first_crossing(f: &[f64], y: &[f64], level: f64) -> f64 {
-    for k in 0..f.len() {
-        if f[k].is_finite() && f[k] >= level {
-            if k == 0 || !f[k - 1].is_finite() || f[k - 1] >= level {
-                return y[k];
-            }
-            let t = (level - f[k - 1]) / (f[k] - f[k - 1]);
-            return y[k - 1] + t * (y[k] - y[k - 1]);
-        }
+/// The value of `y` where `f` last rises through `level` (rows in time
+/// order), linearly interpolated between the two rows around the crossing:
+/// after it `f` stays at or above `level`, so early peaks (buckling) that
+/// fall back below do not count. `y[0]` if `f` starts at or above `level`
+/// and never falls below; `NaN` if `f` never reaches it or ends below it.
+pub fn at_last_crossing(f: &[f64], y: &[f64], level: f64) -> f64 {
+    let n = f.len().min(y.len());
+    let above = |k: usize| f[k].is_finite() && f[k] >= level;
+    if n == 0 || !above(n - 1) {
+        return f64::NAN;
     }
-    f64::NAN
+    let mut k = n - 1;
+    while k > 0 && above(k - 1) {
+        k -= 1;
+    }
+    if k == 0 {
+        return y[0];
+    }
+    if !f[k - 1].is_finite() {
+        return y[k];
+    }
+    let t = (level - f[k - 1]) / (f[k] - f[k - 1]);
+    y[k - 1] + t * (y[k] - y[k - 1])
 }
 
 #[cfg(test)]
@@ -207,11 +216,14 @@ mod tests {
         assert_eq!(interpolate(&x, &y, 1.5), 20.0);
         assert_eq!(interpolate(&x, &y, 0.0), 0.0);
         assert!(interpolate(&x, &y, 2.5).is_nan());
-        // force 0, 2, 1, 4: first reaches 1 between rows 0 and 1
+        // force 0, 2, 1, 4: an early peak of 2, then it rises for good
         let f = [0.0, 2.0, 1.0, 4.0];
         let r = [10.0, 8.0, 7.0, 6.0];
-        assert_eq!(at_first_crossing(&f, &r, 1.0), 9.0);
-        assert!((at_first_crossing(&f, &r, 3.0) - (7.0 - 2.0 / 3.0)).abs() < 1e-12);
-        assert!(at_first_crossing(&f, &r, 5.0).is_nan());
+        assert_eq!(at_last_crossing(&f, &r, 1.0), 9.0);
+        assert!((at_last_crossing(&f, &r, 1.5) - (7.0 - 1.0 / 6.0)).abs() < 1e-12);
+        assert!((at_last_crossing(&f, &r, 3.0) - (7.0 - 2.0 / 3.0)).abs() < 1e-12);
+        assert!(at_last_crossing(&f, &r, 5.0).is_nan());
+        assert_eq!(at_last_crossing(&[2.0, 3.0], &r, 1.0), 10.0);
+        assert!(at_last_crossing(&[2.0, 0.5], &r, 1.0).is_nan());
     }
 }

@@ -17,7 +17,7 @@ use crate::analysis::fit::{
 use crate::analysis::focusing::{focusing_curve, focusing_slope};
 use crate::analysis::gyration::radius_of_gyration;
 use crate::output::vtu_read::{Vtu, read_vtu};
-use crate::plot::chart::{AxisScale, Chart, LegendPos, Series};
+use crate::plot::chart::{AxisScale, Chart, LegendPos, Series, csv_number as n};
 use crate::plot::colormap::{Colormap, Field};
 use crate::plot::map::{MapOptions, render_map};
 use crate::plot::render3d::{RenderOptions, render_mesh};
@@ -605,7 +605,11 @@ fn snapshot_figures(
         let _ = writeln!(
             csv,
             "{k},{},{},{},{},{}",
-            fc.sign, fc.area, fc.size, fc.nodes, kept[k] as u8
+            fc.sign,
+            n(fc.area),
+            n(fc.size),
+            fc.nodes,
+            kept[k] as u8
         );
     }
     st.write(
@@ -631,7 +635,7 @@ fn snapshot_figures(
             let (m, s) = (ln.mu, ln.sigma);
             c = c.with(
                 Series::function(
-                    &format!("lognormal mu = {m:.3}, sigma = {s:.3}"),
+                    &format!("lognormal mu = {m:.3} sigma = {s:.3}"),
                     lo,
                     xmax,
                     120,
@@ -645,7 +649,7 @@ fn snapshot_figures(
             let (a, b) = (g.shape, g.scale);
             c = c.with(
                 Series::function(
-                    &format!("gamma a = {a:.3}, b = {b:.4}"),
+                    &format!("gamma a = {a:.3} b = {b:.4}"),
                     lo,
                     xmax,
                     120,
@@ -811,14 +815,12 @@ fn snapshot_figures(
     )?;
     // Per-node numbers behind the maps and the picture.
     let mut csv = String::from(
-        "node,x_ref,y_ref,x,y,z,boundary,mean_curvature,gaussian_curvature,stretching_energy_density,bending_energy_density,energy_density,strain_xx,strain_xy,strain_yy,strain_trace,strain_det,strain_equivalent,curvature_sign,facet\n",
+        "node,x_ref,y_ref,x,y,z,boundary,mean_curvature,gaussian_curvature,stretching_energy_density,bending_energy_density,energy_density,strain_xx,strain_xy,strain_yy,strain_trace,strain_det,strain_equivalent,curvature_sign,facet,area\n",
     );
     for k in 0..x.len() {
         let s = f.strain[k];
         let lab = labels[k];
-        let _ = writeln!(
-            csv,
-            "{k},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        let nums = [
             sim.x0[k].x,
             sim.x0[k].y,
             x[k].x,
@@ -836,14 +838,23 @@ fn snapshot_figures(
             f.strain_trace[k],
             f.strain_det[k],
             f.strain_equivalent[k],
+        ];
+        let _ = write!(csv, "{k}");
+        for v in nums {
+            let _ = write!(csv, ",{}", n(v));
+        }
+        let _ = writeln!(
+            csv,
+            ",{},{},{}",
             r.segmentation.signs[k],
-            if lab == NO_LABEL { -1 } else { lab as i64 }
+            if lab == NO_LABEL { -1 } else { lab as i64 },
+            n(f.area[k])
         );
     }
     st.write(
         "nodes.csv",
         csv.as_bytes(),
-        "per node: reference and current position, boundary flag, H and K (NaN on the boundary), energy densities, strain, curvature sign, facet (-1: none)",
+        "per node: reference and current position, boundary flag, H and K (NaN on the boundary), energy densities, strain, curvature sign, facet (-1: none), reference area",
     )?;
     // JSON part.
     let (es, eb) = r.energies;
@@ -960,9 +971,14 @@ fn snapshot_series(
         let r = ts.map(|ts| interpolate(&ts.time, &ts.rr, *t)).unwrap_or(f64::NAN);
         let _ = writeln!(
             table,
-            "{f},{},{t},{r},{run_len},{},{bs},{rg}",
+            "{f},{},{},{},{},{},{},{}",
             snapshot_step(f).map(|s| s.to_string()).unwrap_or_default(),
-            run_len / l
+            n(*t),
+            n(r),
+            n(run_len),
+            n(run_len / l),
+            n(bs),
+            n(rg)
         );
         rr.push(r);
         xs.push(run_len / l);

@@ -2,7 +2,7 @@
 //! table, ensemble means over seeds, and the fractal dimension from R at a
 //! fixed confining force over sheet sizes (thesis §4.4, fig. 4.11).
 
-use super::input::{RunFolder, at_first_crossing};
+use super::input::{RunFolder, at_last_crossing};
 use super::stage::{SUMMARY, Staging};
 use super::{AnalyzeError, AnalyzeOptions, Outcome};
 use crate::analysis::fit::{fractal_dimension, power_law_fit};
@@ -84,6 +84,17 @@ pub fn gather_sweep(dir: &Path, force: Option<f64>) -> Result<(Vec<SweepRow>, f6
         .get("members")
         .and_then(|m| m.as_array())
         .ok_or_else(|| AnalyzeError::Input(format!("{}: no members list", mp.display())))?;
+    // Swept keys in the order they were given.
+    let order: Vec<String> = manifest
+        .get("params")
+        .and_then(|p| p.as_array())
+        .map(|a| {
+            a.iter()
+                .filter_map(|p| p.get("key")?.as_str().map(String::from))
+                .collect()
+        })
+        .unwrap_or_default();
+    let rank = |k: &str| order.iter().position(|o| o == k).unwrap_or(usize::MAX);
     // First pass: read every member's run.
     struct Raw {
         name: String,
@@ -98,7 +109,7 @@ pub fn gather_sweep(dir: &Path, force: Option<f64>) -> Result<(Vec<SweepRow>, f6
             .and_then(|v| v.as_str())
             .ok_or_else(|| AnalyzeError::Input(format!("{}: a member without a name", mp.display())))?
             .to_string();
-        let values: Vec<(String, String)> = m
+        let mut values: Vec<(String, String)> = m
             .get("values")
             .and_then(|v| v.as_object())
             .map(|o| {
@@ -107,6 +118,7 @@ pub fn gather_sweep(dir: &Path, force: Option<f64>) -> Result<(Vec<SweepRow>, f6
                     .collect()
             })
             .unwrap_or_default();
+        values.sort_by_key(|(k, _)| rank(k));
         let md = dir.join(m.get("dir").and_then(|v| v.as_str()).unwrap_or(&name));
         let run = if super::input::is_run_folder(&md) {
             Some(RunFolder::open(&md)?)
@@ -168,7 +180,7 @@ pub fn gather_sweep(dir: &Path, force: Option<f64>) -> Result<(Vec<SweepRow>, f6
             let steps = col(r, "step");
             let last = |v: &[f64]| v.last().copied().unwrap_or(f64::NAN);
             let e: Vec<f64> = s.iter().zip(&b).map(|(a, b)| a + b).collect();
-            let rr_f = at_first_crossing(&fo, &rr, f_used);
+            let rr_f = at_last_crossing(&fo, &rr, f_used);
             numbers = vec![
                 l,
                 h,
@@ -188,7 +200,7 @@ pub fn gather_sweep(dir: &Path, force: Option<f64>) -> Result<(Vec<SweepRow>, f6
                 max_force(r),
                 rr_f * r0,
                 rr_f,
-                at_first_crossing(&fo, &e, f_used),
+                at_last_crossing(&fo, &e, f_used),
             ];
         }
         rows.push(SweepRow {
@@ -202,7 +214,7 @@ pub fn gather_sweep(dir: &Path, force: Option<f64>) -> Result<(Vec<SweepRow>, f6
 }
 
 fn csv_num(x: f64) -> String {
-    if x.is_finite() { format!("{x}") } else { "NaN".into() }
+    crate::plot::chart::csv_number(x)
 }
 
 fn num(x: f64) -> Value {
@@ -409,4 +421,123 @@ fn mean_se(v: &[f64]) -> (f64, f64) {
     }
     let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
     (m, (var / n).sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{Config, DEFAULT_CONFIG};
+
+    /// A fake sweep folder: sizes × seeds, each member's time series made
+    /// so that the shell radius at the force `f` is `c L^(2/D)` times a
+    /// seeded scatter of ±`noise`.
+    fn fake_sweep(dir: &Path, sizes: &[f64], seeds: &[u64], d: f64, noise: f64, f: f64) -> Vec<(f64, f64)> {
+        let _ = std::fs::remove_dir_all(dir);
+        std::fs::create_dir_all(dir).unwrap();
+        let mut members = Vec::new();
+        let mut truth = Vec::new();
+        for (i, &l) in sizes.iter().enumerate() {
+            for (k, &seed) in seeds.iter().enumerate() {
+                let name = format!("{:03}_side={l}_seed={seed}", i * seeds.len() + k);
+                let text = DEFAULT_CONFIG
+                    .replacen("side = 5.5e-3", &format!("side = {l}"), 1)
+                    .replacen("seed = 1 ", &format!("seed = {seed} "), 1);
+                let cfg = Config::from_toml(&text).unwrap();
+                let r0 = cfg.derive().unwrap().initial_radius;
+                let md = dir.join(&name);
+                std::fs::create_dir_all(&md).unwrap();
+                std::fs::write(md.join("config.resolved.toml"), &text).unwrap();
+                let scatter = 1.0 + noise * crate::lattice::keyed_uniform(7, seed, i as u64);
+                let r = 0.01 * l.powf(2.0 / d) * scatter;
+                truth.push((l, r));
+                // Force rises 0 → 2f while R/R0 falls linearly through r/R0 at f;
+                // an early buckling peak above f must not count.
+                let mut csv = String::from(
+                    "step,time,radius_ratio,volume_fraction,stretching,bending,force,pressure,radius_of_gyration\n",
+                );
+                let rows = [
+                    (0.0, 1.0),
+                    (1.5 * f, 0.9),
+                    (0.2 * f, 0.8),
+                    (0.5 * f, 0.0),
+                    (1.5 * f, 0.0),
+                ];
+                let rr_at = r / r0;
+                for (s, (force, frac)) in rows.iter().enumerate() {
+                    // rows 3 and 4 straddle f at their midpoint: R/R0 there is rr_at
+                    let rr = match s {
+                        3 => rr_at + 0.01,
+                        4 => rr_at - 0.01,
+                        _ => *frac,
+                    };
+                    csv.push_str(&format!("{s},{s},{rr},0.1,1e-3,4e-3,{force},1.0,1e-3\n"));
+                }
+                std::fs::write(md.join("timeseries.csv"), csv).unwrap();
+                std::fs::write(md.join("summary.json"), "{\"status\": \"completed: test\"}").unwrap();
+                members.push(json!({"name": name, "dir": name,
+                    "values": {"sheet.side": l.to_string(), "sheet.seed": seed.to_string()}}));
+            }
+        }
+        let manifest = json!({"params": [{"key": "sheet.side"}, {"key": "sheet.seed"}], "members": members});
+        std::fs::write(dir.join("sweep.json"), manifest.to_string()).unwrap();
+        truth
+    }
+
+    #[test]
+    fn fractal_dimension_and_ensembles_from_a_known_sweep() {
+        let dir = std::env::temp_dir().join(format!("crumple-fake-sweep-{}", std::process::id()));
+        let sizes = [4e-3, 5.5e-3, 8e-3, 11e-3];
+        // Exact power law: D comes back exactly, R at the force too.
+        let truth = fake_sweep(&dir, &sizes, &[1], 2.5, 0.0, 10.0);
+        let (rows, f, _) = gather_sweep(&dir, Some(10.0)).unwrap();
+        assert_eq!(f, 10.0);
+        assert_eq!(rows.len(), 4);
+        for (r, (l, want)) in rows.iter().zip(&truth) {
+            assert_eq!(r.get("L"), *l);
+            assert!(
+                (r.get("R_at_force") / want - 1.0).abs() < 1e-12,
+                "{} vs {want}",
+                r.get("R_at_force")
+            );
+            assert_eq!(r.values[0].0, "sheet.side", "parameter order kept");
+        }
+        let opts = AnalyzeOptions {
+            force: Some(10.0),
+            image: (400, 300),
+            ..Default::default()
+        };
+        let out = analyze_sweep(&dir, &dir.join("analysis"), &opts).unwrap();
+        let d = &out.summary["fractal_dimension"][0];
+        assert!((d["D"].as_f64().unwrap() - 2.5).abs() < 1e-9, "{d}");
+        // With scatter over 3 seeds: D within 3 standard errors, se > 0.
+        let truth = fake_sweep(&dir, &sizes, &[1, 2, 3], 2.5, 0.03, 10.0);
+        let out = analyze_sweep(&dir, &dir.join("analysis"), &opts).unwrap();
+        let d = &out.summary["fractal_dimension"][0];
+        let (dv, se) = (d["D"].as_f64().unwrap(), d["D_se"].as_f64().unwrap());
+        eprintln!("fake sweep: D = {dv:.4} ± {se:.4}");
+        assert!(se > 0.0 && (dv - 2.5).abs() < 3.0 * se, "D = {dv} ± {se}");
+        assert_eq!(d["runs"], 12);
+        // The estimate equals a direct fit of the true points.
+        let (l, r): (Vec<f64>, Vec<f64>) = truth.iter().copied().unzip();
+        let (d2, se2) = fractal_dimension(&l, &r).unwrap();
+        assert!((dv - d2).abs() < 1e-9 && (se - se2).abs() < 1e-9);
+        // Ensemble means over the seeds of each size.
+        let ens = out.summary["ensembles"].as_array().unwrap();
+        assert_eq!(ens.len(), 4);
+        for (g, l) in ens.iter().zip(sizes) {
+            let want: Vec<f64> = truth.iter().filter(|p| p.0 == l).map(|p| p.1).collect();
+            let (m, s) = mean_se(&want);
+            let got = &g["stats"]["R_at_force"];
+            assert!((got["mean"].as_f64().unwrap() / m - 1.0).abs() < 1e-12);
+            assert!((got["se"].as_f64().unwrap() / s - 1.0).abs() < 1e-9);
+            assert_eq!(got["n"], 3);
+        }
+        // The default force is half the smallest of the largest forces (15/2).
+        let (_, f, _) = gather_sweep(&dir, None).unwrap();
+        assert_eq!(f, 7.5);
+        let csv = std::fs::read_to_string(dir.join("analysis/sweep_table.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 13);
+        assert!(csv.starts_with("name,sheet.side,sheet.seed,status,L,"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

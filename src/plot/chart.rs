@@ -306,7 +306,8 @@ impl Chart {
 
     /// The plotted numbers as CSV with header `series,x,y,x_end`: one row per
     /// point; for binned series `x`/`x_end` are the bin edges. Numbers use
-    /// Rust's shortest round-trip formatting, so they parse back exactly.
+    /// Rust's shortest round-trip formatting ([`csv_number`]), so they parse
+    /// back exactly.
     pub fn to_csv(&self) -> String {
         let mut out = String::from("series,x,y,x_end\n");
         for s in &self.series {
@@ -314,15 +315,31 @@ impl Chart {
             if s.is_binned() {
                 let e = s.edges();
                 for (i, y) in s.y.iter().enumerate().take(e.len().saturating_sub(1)) {
-                    out += &format!("{name},{},{y},{}\n", e[i], e[i + 1]);
+                    out += &format!(
+                        "{name},{},{},{}\n",
+                        csv_number(e[i]),
+                        csv_number(*y),
+                        csv_number(e[i + 1])
+                    );
                 }
             } else {
                 for (x, y) in s.x.iter().zip(&s.y) {
-                    out += &format!("{name},{x},{y},\n");
+                    out += &format!("{name},{},{},\n", csv_number(*x), csv_number(*y));
                 }
             }
         }
         out
+    }
+}
+
+/// A number for CSV that parses back to the same bits: Rust's shortest
+/// round-trip form, in exponent notation for very small or large magnitudes
+/// (`1.5e-12` rather than `0.0000000000015`).
+pub fn csv_number(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && (v.abs() < 1e-4 || v.abs() >= 1e15) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 
@@ -1114,5 +1131,32 @@ mod tests {
             .map(|v| v.parse().unwrap())
             .collect();
         assert_eq!(last, vec![10.0, 0.0]);
+    }
+
+    #[test]
+    fn csv_numbers_round_trip_and_stay_short() {
+        for v in [
+            0.0,
+            1.0,
+            -2.5,
+            0.1,
+            1e-4,
+            8.55e-125,
+            -3.2e-7,
+            1e15,
+            6.02e23,
+            f64::MIN_POSITIVE,
+            f64::NAN,
+        ] {
+            let t = csv_number(v);
+            assert!(t.len() <= 24, "{t}");
+            let back: f64 = t.parse().unwrap();
+            assert!(
+                back.to_bits() == v.to_bits() || (v.is_nan() && back.is_nan()),
+                "{v} -> {t}"
+            );
+        }
+        assert_eq!(csv_number(8.55e-125), "8.55e-125");
+        assert_eq!(csv_number(0.25), "0.25");
     }
 }
