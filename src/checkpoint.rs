@@ -286,6 +286,9 @@ mod tests {
         let mut old = b.clone();
         old[8..12].copy_from_slice(&7u32.to_le_bytes());
         let e = Checkpoint::from_bytes(&old, "x").unwrap_err().to_string();
-        assert!(e.contains("version 7") && e.contains("reads version 1"), "{e}");
+        assert!(
+            e.contains("version 7") && e.contains(&format!("reads version {FORMAT_VERSION}")),
+            "{e}"
+        );
     }
 }
