@@ -347,7 +347,14 @@ pub fn summary_text(o: &Outcome) -> String {
         );
     }
     let ee = &j["timeseries"]["energy_exponent"];
-    if !ee.is_null() {
+    if let Some(e) = ee["fit"]["error"].as_str() {
+        let _ = writeln!(
+            s,
+            "energy exponent: no fit over R/R0 {}..{} ({e}); choose a range with --range-lo/--range-hi",
+            f(&ee["range_radius_ratio"][0]),
+            f(&ee["range_radius_ratio"][1])
+        );
+    } else if !ee.is_null() {
         let _ = writeln!(
             s,
             "energy exponent E ~ (R/R0)^p: p = {} +/- {} over R/R0 {}..{} (thesis -2.83 +/- 0.11)",
@@ -358,7 +365,9 @@ pub fn summary_text(o: &Outcome) -> String {
         );
     }
     let al = &j["facet_size_series"]["alpha"];
-    if !al.is_null() {
+    if let Some(e) = al["fit"]["error"].as_str() {
+        let _ = writeln!(s, "facet size exponent alpha: no fit ({e})");
+    } else if !al.is_null() {
         let _ = writeln!(
             s,
             "facet size exponent alpha = {} +/- {} (thesis 1.65)",
