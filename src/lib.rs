@@ -7,12 +7,15 @@
 //! * [`sim`]: state arrays, the integrator and the energy books;
 //! * [`config`], [`setup`]: TOML configuration, validation, construction;
 //! * [`run`], [`output`]: the run loop with its observers and files;
+//! * [`analysis`]: curvature, strain, facets, fits, focusing (numerics);
+//!   [`plot`]: PNG figures (charts, material maps, 3D renders), std only;
 //! * [`bench`]: throughput measurements.
 //!
 //! Parallel loops go through [`par`], which makes every result independent
 //! of the number of threads.
 
 pub mod analysis;
+pub mod analyze;
 pub mod bench;
 pub mod checkpoint;
 pub mod config;
@@ -24,9 +27,11 @@ pub mod mesh;
 pub mod minimize;
 pub mod output;
 pub mod par;
+pub mod plot;
 pub mod run;
 pub mod setup;
 pub mod sim;
+pub mod sweep;
 pub mod theory;
 pub mod thermostat;
 pub mod topology;
