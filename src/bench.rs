@@ -26,12 +26,19 @@ pub struct BenchRow {
     pub ns_per_node_step: f64,
     pub bytes_per_node: f64,
     pub contacts_per_node: f64,
+    /// Candidate pairs in the lists per node.
+    pub candidates_per_node: f64,
     /// Contact-list rebuilds per 1000 steps during the timing.
     pub rebuilds_per_1000_steps: f64,
+    /// Share of the wall time spent in the contact broad phase (list
+    /// rebuilds) and narrow phase (pair forces), when the model reports it.
+    pub broad_fraction: Option<f64>,
+    pub narrow_fraction: Option<f64>,
 }
 
-/// A square sheet config of about `nodes` nodes, h = a.
-pub fn square_config(nodes: usize, contacts: bool, shrink: Option<f64>, stop_phi: Option<f64>) -> Config {
+/// A square sheet config of about `nodes` nodes, h = a, with contacts of
+/// the given kind ("spheres", "triangles" or "none").
+pub fn square_config(nodes: usize, contacts: &str, shrink: Option<f64>, stop_phi: Option<f64>) -> Config {
     let across = ((nodes as f64) * 3f64.sqrt() / 2.0).sqrt().round().max(3.0) as u64;
     let h = 1e-4;
     let side = h * (across - 1) as f64;
@@ -47,26 +54,30 @@ pub fn square_config(nodes: usize, contacts: bool, shrink: Option<f64>, stop_phi
     let text = format!(
         "[material]\nyoungs_modulus = 1e9\nthickness = {h:e}\ndensity = 1000.0\n\
          [sheet]\nshape = \"square\"\nside = {side:e}\nnodes_across = {across}\nperturbation = 1e-6\n\
-         [contacts]\nkind = \"{}\"\n[confinement]\n{conf}\n[integrator]\ndamping = 2e5\n[output]\nsnapshots = false\n[run]\nmax_steps = 100000000\n",
-        if contacts { "spheres" } else { "none" }
+         [contacts]\nkind = \"{contacts}\"\n[confinement]\n{conf}\n[integrator]\ndamping = 2e5\n[output]\nsnapshots = false\n[run]\nmax_steps = 100000000\n",
     );
     Config::from_toml(&text).expect("bench config")
 }
 
-fn cache_path(nodes: usize) -> PathBuf {
-    PathBuf::from("target/bench-cache").join(format!("crumpled_{nodes}_v4.bin"))
+fn cache_path(nodes: usize, kind: &str) -> PathBuf {
+    let tag = if kind == "spheres" {
+        String::new()
+    } else {
+        format!("_{kind}")
+    };
+    PathBuf::from("target/bench-cache").join(format!("crumpled_{nodes}{tag}_v4.bin"))
 }
 
 /// A sheet crumpled to Φ ≈ 0.3, from the cache or made now: positions and
 /// the shell (centre, radius) holding it.
-fn crumpled_positions(nodes: usize, quiet: bool) -> (Vec<DVec3>, DVec3, f64) {
-    let path = cache_path(nodes);
+fn crumpled_positions(nodes: usize, kind: &str, quiet: bool) -> (Vec<DVec3>, DVec3, f64) {
+    let path = cache_path(nodes, kind);
     if let Ok(bytes) = std::fs::read(&path) {
         let v: Vec<f64> = bytes
             .chunks_exact(8)
             .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
             .collect();
-        let n = square_config(nodes, true, None, None)
+        let n = square_config(nodes, kind, None, None)
             .derive()
             .map(|d| d.nodes)
             .unwrap_or(0);
@@ -79,15 +90,15 @@ fn crumpled_positions(nodes: usize, quiet: bool) -> (Vec<DVec3>, DVec3, f64) {
         }
     }
     // Shrink at 40% of the largest allowed speed (faster ones outrun large sheets).
-    let probe = square_config(nodes, true, Some(1.0), Some(0.3))
+    let probe = square_config(nodes, kind, Some(1.0), Some(0.3))
         .derive()
         .expect("bench config");
     let speed = 0.4 * crate::config::MAX_SHRINK_PER_STEP * 1e-4 / probe.time_step;
-    let cfg = square_config(nodes, true, Some(speed), Some(0.3));
+    let cfg = square_config(nodes, kind, Some(speed), Some(0.3));
     let d = cfg.derive().expect("bench config");
     if !quiet {
         eprintln!(
-            "bench: crumpling a {}-node sheet to Φ = 0.3 ({} steps, cached for next time)",
+            "bench: crumpling a {}-node sheet with {kind} contacts to Φ = 0.3 ({} steps, cached for next time)",
             d.nodes, d.steps
         );
     }
@@ -164,12 +175,18 @@ fn time_case(sim: &mut Simulation, threads: usize, repeats: usize) -> (u64, Vec<
 pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases: &[String]) -> Vec<BenchRow> {
     let mut rows = Vec::new();
     for &nodes in sizes {
-        for case in ["bonded", "contacts"] {
+        for case in ["bonded", "contacts", "triangles"] {
             if !cases.iter().any(|c| c == case) {
                 continue;
             }
-            let contacts = case == "contacts";
-            let cfg = square_config(nodes, contacts, contacts.then_some(0.0), None);
+            // "contacts": node spheres; "triangles": point–triangle and edge–edge.
+            let kind = match case {
+                "contacts" => "spheres",
+                "triangles" => "triangles",
+                _ => "none",
+            };
+            let contacts = kind != "none";
+            let cfg = square_config(nodes, kind, contacts.then_some(0.0), None);
             // A shell that does not move keeps the crumpled state confined.
             let cfg = if contacts {
                 let mut c = cfg;
@@ -181,7 +198,7 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases:
             };
             let d = cfg.derive().expect("bench config");
             let start = if contacts {
-                Some(crumpled_positions(nodes, false))
+                Some(crumpled_positions(nodes, kind, false))
             } else {
                 None
             };
@@ -196,7 +213,15 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases:
                     sim.compute_forces();
                 }
                 let rebuilds0 = sim.contact_stats().rebuilds;
+                let split0 = sim.contact.as_ref().and_then(|c| c.timings());
+                let wall0 = Instant::now();
                 let (steps, mut rates) = time_case(&mut sim, t, repeats);
+                let wall = wall0.elapsed().as_secs_f64();
+                let split = sim.contact.as_ref().and_then(|c| c.timings()).zip(split0);
+                let (broad_fraction, narrow_fraction) = match split {
+                    Some(((b1, n1), (b0, n0))) => (Some((b1 - b0) / wall), Some((n1 - n0) / wall)),
+                    None => (None, None),
+                };
                 let rebuilds = sim.contact_stats().rebuilds - rebuilds0;
                 let med = median(&mut rates);
                 let cs = sim.contact_stats();
@@ -211,8 +236,11 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases:
                     ns_per_node_step: 1e9 / med,
                     bytes_per_node: sim.memory_bytes() as f64 / sim.nodes() as f64,
                     contacts_per_node: 2.0 * cs.contacts as f64 / sim.nodes() as f64,
+                    candidates_per_node: cs.candidates as f64 / sim.nodes() as f64,
                     rebuilds_per_1000_steps: 1000.0 * rebuilds as f64
                         / (steps as f64 * repeats as f64 + steps.min(50) as f64),
+                    broad_fraction,
+                    narrow_fraction,
                 });
                 eprintln!("{}", format_row(rows.last().unwrap()));
             }
@@ -222,8 +250,9 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases:
 }
 
 fn format_row(r: &BenchRow) -> String {
+    let pct = |x: Option<f64>| x.map(|v| format!("{:.0}%", 100.0 * v)).unwrap_or_else(|| "–".into());
     format!(
-        "| {:>7} | {:<8} | {:>7} | {:>9.3e} | {:>9.3e} – {:>9.3e} | {:>8.1} | {:>6.0} | {:>8.2} | {:>8.1} |",
+        "| {:>7} | {:<9} | {:>7} | {:>9.3e} | {:>9.3e} – {:>9.3e} | {:>8.1} | {:>6.0} | {:>8.2} | {:>8.2} | {:>8.1} | {:>5} | {:>5} |",
         r.nodes,
         r.case,
         r.threads,
@@ -233,14 +262,17 @@ fn format_row(r: &BenchRow) -> String {
         r.ns_per_node_step,
         r.bytes_per_node,
         r.contacts_per_node,
-        r.rebuilds_per_1000_steps
+        r.candidates_per_node,
+        r.rebuilds_per_1000_steps,
+        pct(r.broad_fraction),
+        pct(r.narrow_fraction)
     )
 }
 
 pub fn format_table(rows: &[BenchRow]) -> String {
     let mut s = String::from(
-        "| nodes   | case     | threads | median node-steps/s | range (min – max)     | ns/node-step | B/node | contacts/node | rebuilds/1000 steps |\n\
-         |---------|----------|---------|-----------|-------------------------|----------|--------|----------|----------|\n",
+        "| nodes   | case      | threads | median node-steps/s | range (min – max)     | ns/node-step | B/node | contacts/node | candidates/node | rebuilds/1000 steps | broad | narrow |\n\
+         |---------|-----------|---------|-----------|-------------------------|----------|--------|----------|----------|----------|-------|-------|\n",
     );
     for r in rows {
         s.push_str(&format_row(r));

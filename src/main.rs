@@ -144,7 +144,7 @@ enum Cmd {
         #[arg(long, default_value_t = 5)]
         repeats: usize,
         /// Cases to measure: bonded, contacts (comma separated).
-        #[arg(long, value_delimiter = ',', default_value = "bonded,contacts")]
+        #[arg(long, value_delimiter = ',', default_value = "bonded,contacts,triangles")]
         cases: Vec<String>,
         /// Write the table as JSON to this file too.
         #[arg(long)]

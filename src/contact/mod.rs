@@ -43,6 +43,11 @@ pub trait ContactModel: ForceTerm {
     fn save_state(&self) -> (Vec<DVec3>, u64);
     /// Rebuild the lists exactly as they were from the saved positions.
     fn restore_state(&mut self, x_build: &[DVec3], rebuilds: u64);
+    /// Cumulative wall time in list rebuilds and in pair evaluations (s),
+    /// if the model measures them (benchmarks).
+    fn timings(&self) -> Option<(f64, f64)> {
+        None
+    }
     /// Adhesion part of the energy at the last force evaluation (J).
     fn adhesion_energy(&self) -> f64 {
         0.0

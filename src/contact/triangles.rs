@@ -327,6 +327,8 @@ pub struct TriangleContacts {
     spring_prev: Option<(Vec<DVec3>, Vec<DVec3>, f64)>,
     spring_scratch: Vec<DVec3>,
     sum_scratch: Vec<f64>,
+    tri_geo: Vec<[f64; 8]>,
+    edge_geo: Vec<[f64; 4]>,
     built: bool,
     pub timings: Timings,
 }
@@ -386,6 +388,8 @@ impl TriangleContacts {
             spring_prev: None,
             spring_scratch: Vec::new(),
             sum_scratch: vec![0.0; par::chunks_for(n)],
+            tri_geo: Vec::new(),
+            edge_geo: Vec::new(),
             built: false,
             timings: Timings::default(),
         }
@@ -422,8 +426,10 @@ impl TriangleContacts {
             m
         })
         .sqrt();
-        // A projection within the taper lies at most TAPER·lmax outside T.
-        let face_reach = lmax + face_cut + TAPER * lmax;
+        // Adhesion: a projection within the taper lies at most TAPER·lmax
+        // outside T (the repulsion uses the closest point itself).
+        let taper = if prm.adhesion > 0.0 { TAPER * lmax } else { 0.0 };
+        let face_reach = lmax + face_cut + taper;
         let edge_reach = lmax + edge_cut;
         let cell = face_reach.max(edge_reach);
         self.grid.build(x, cell);
@@ -445,13 +451,13 @@ impl TriangleContacts {
                     let [a, b, c] = tri.map(|i| x[i as usize]);
                     let cen = (a + b + c) / 3.0;
                     let rad = (a - cen).length().max((b - cen).length()).max((c - cen).length());
-                    let reach = rad + face_cut + TAPER * lmax;
+                    let reach = rad + face_cut + taper;
                     let reach2 = reach * reach;
                     local.clear();
                     this.grid.for_each_near(cen, |j, xj| {
                         if (xj - cen).length_squared() < reach2 && !this.face_excluded(j, tri) {
                             let (q, _) = point_triangle(xj, a, b, c);
-                            if (xj - q).length() < face_cut + TAPER * lmax {
+                            if (xj - q).length() < face_cut + taper {
                                 local.push(j);
                             }
                         }
@@ -535,6 +541,14 @@ impl TriangleContacts {
         self.stats.rebuilds += 1;
         self.built = true;
         self.timings.broad += t0.elapsed().as_secs_f64();
+        if std::env::var("CRUMPLE_DEBUG_COUNTS").is_ok() {
+            eprintln!(
+                "rebuild: {} faces, {} edge pairs, {:.1} ms",
+                self.faces.len(),
+                self.edge_pairs.len(),
+                1e3 * t0.elapsed().as_secs_f64()
+            );
+        }
     }
 
     /// Largest displacement of any node since the last rebuild.
@@ -598,8 +612,46 @@ impl TriangleContacts {
         if friction && anchors.len() != nf {
             anchors = vec![NO_ANCHOR; nf];
         }
+        // Per-triangle plane and bounding sphere, per-edge midpoint and half
+        // length, for a cheap rejection of the many candidates out of range.
+        let mut tri_geo = std::mem::take(&mut self.tri_geo);
+        tri_geo.resize(self.triangles.len(), [0.0; 8]);
+        let mut edge_geo = std::mem::take(&mut self.edge_geo);
+        edge_geo.resize(self.edges.len(), [0.0; 4]);
+        {
+            let tg = par::SharedMut::new(&mut tri_geo);
+            let tris = &self.triangles;
+            par::chunked_for(tris.len(), |r| {
+                for t in r {
+                    let [a, b, c] = tris[t].map(|i| x[i as usize]);
+                    let cen = (a + b + c) * (1.0 / 3.0);
+                    let rad = (a - cen)
+                        .length_squared()
+                        .max((b - cen).length_squared())
+                        .max((c - cen).length_squared());
+                    let m = (b - a).cross(c - a);
+                    let ml = m.length();
+                    let n = if ml > 0.0 { m / ml } else { DVec3::ZERO };
+                    // SAFETY: element t belongs to this chunk.
+                    unsafe { *tg.get(t) = [cen.x, cen.y, cen.z, rad.sqrt(), n.x, n.y, n.z, n.dot(a)] };
+                }
+            });
+            let eg = par::SharedMut::new(&mut edge_geo);
+            let edges = &self.edges;
+            par::chunked_for(edges.len(), |r| {
+                for e in r {
+                    let [p, q] = edges[e].map(|i| x[i as usize]);
+                    let m = 0.5 * (p + q);
+                    // SAFETY: element e belongs to this chunk.
+                    unsafe { *eg.get(e) = [m.x, m.y, m.z, 0.5 * (q - p).length()] };
+                }
+            });
+        }
+        let face_range = prm.face_range();
+        let edge_range = prm.edge_range();
         {
             let this = &*self;
+            let (tri_geo, edge_geo) = (&tri_geo, &edge_geo);
             let out = par::SharedMut::new(&mut outs);
             let anc = par::SharedMut::new(&mut anchors);
             par::chunked_for((ncf + nce) * par::CHUNK, |r| {
@@ -618,11 +670,19 @@ impl TriangleContacts {
                     let lo = c * par::CHUNK;
                     for k in lo..(lo + par::CHUNK).min(nf) {
                         let [p, t] = this.faces[k];
-                        let tri = this.triangles[t as usize];
-                        let corners = tri.map(|i| x[i as usize]);
                         let xp = x[p as usize];
-                        let ap = this.area[p as usize];
-                        let ev = face_pair(xp, corners[0], corners[1], corners[2], ap, &prm);
+                        let g = &tri_geo[t as usize];
+                        let dz = g[4] * xp.x + g[5] * xp.y + g[6] * xp.z - g[7];
+                        let dc = DVec3::new(xp.x - g[0], xp.y - g[1], xp.z - g[2]);
+                        let reach = g[3] + face_range;
+                        let out_of_range = dz.abs() >= face_range || dc.length_squared() >= reach * reach;
+                        let ev = if out_of_range {
+                            None
+                        } else {
+                            let tri = this.triangles[t as usize];
+                            let corners = tri.map(|i| x[i as usize]);
+                            face_pair(xp, corners[0], corners[1], corners[2], this.area[p as usize], &prm)
+                        };
                         let Some(ev) = ev else {
                             if friction {
                                 unsafe { *anc.get(k) = NO_ANCHOR };
@@ -635,6 +695,8 @@ impl TriangleContacts {
                         if ev.normal > 0.0 {
                             o.contacts += 1;
                         }
+                        let tri = this.triangles[t as usize];
+                        let ap = this.area[p as usize];
                         if friction {
                             // SAFETY: pair k belongs to this chunk.
                             let a = unsafe { anc.get(k) };
@@ -677,6 +739,12 @@ impl TriangleContacts {
                 } else {
                     let lo = (c - ncf) * par::CHUNK;
                     for &[e, g] in &this.edge_pairs[lo..(lo + par::CHUNK).min(ne)] {
+                        let (ge, gg) = (&edge_geo[e as usize], &edge_geo[g as usize]);
+                        let dm = DVec3::new(ge[0] - gg[0], ge[1] - gg[1], ge[2] - gg[2]);
+                        let reach = ge[3] + gg[3] + edge_range;
+                        if dm.length_squared() >= reach * reach {
+                            continue;
+                        }
                         let ed = this.edges[e as usize];
                         let gd = this.edges[g as usize];
                         let [p1, q1] = ed.map(|k| x[k as usize]);
@@ -738,6 +806,8 @@ impl TriangleContacts {
         }
         e += e_spring;
         self.chunk_out = outs;
+        self.tri_geo = tri_geo;
+        self.edge_geo = edge_geo;
         if friction {
             self.anchors = anchors;
         }
@@ -892,6 +962,9 @@ impl ContactModel for TriangleContacts {
     }
     fn adhesion_energy(&self) -> f64 {
         self.adhesion_energy
+    }
+    fn timings(&self) -> Option<(f64, f64)> {
+        Some((self.timings.broad, self.timings.narrow))
     }
     fn take_dissipation(&mut self) -> f64 {
         std::mem::take(&mut self.pending_dissipation)
