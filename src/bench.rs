@@ -24,6 +24,9 @@ pub struct BenchRow {
     pub min_node_steps_per_s: f64,
     pub max_node_steps_per_s: f64,
     pub ns_per_node_step: f64,
+    /// CPU time (all threads) per node-step, median (ns): less sensitive
+    /// than wall time to other processes on a shared machine.
+    pub cpu_ns_per_node_step: f64,
     pub bytes_per_node: f64,
     pub contacts_per_node: f64,
     /// Candidate pairs in the lists per node.
@@ -147,7 +150,18 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-fn time_case(sim: &mut Simulation, threads: usize, repeats: usize) -> (u64, Vec<f64>) {
+/// User + system CPU time of this process (s).
+fn cpu_seconds() -> f64 {
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: getrusage writes into the struct we own.
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut ru) };
+    let tv = |t: libc::timeval| t.tv_sec as f64 + 1e-6 * t.tv_usec as f64;
+    tv(ru.ru_utime) + tv(ru.ru_stime)
+}
+
+/// Steps per repeat, wall-clock rates (node-steps/s) and CPU time per
+/// node-step (ns, all threads together) of each repeat.
+fn time_case(sim: &mut Simulation, threads: usize, repeats: usize) -> (u64, Vec<f64>, Vec<f64>) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -159,16 +173,16 @@ fn time_case(sim: &mut Simulation, threads: usize, repeats: usize) -> (u64, Vec<
         for _ in 0..steps.min(50) {
             sim.step().expect("bench step");
         }
-        let rates = (0..repeats)
-            .map(|_| {
-                let t = Instant::now();
-                for _ in 0..steps {
-                    sim.step().expect("bench step");
-                }
-                steps as f64 * n / t.elapsed().as_secs_f64()
-            })
-            .collect();
-        (steps, rates)
+        let (mut rates, mut cpu) = (Vec::new(), Vec::new());
+        for _ in 0..repeats {
+            let (t, c) = (Instant::now(), cpu_seconds());
+            for _ in 0..steps {
+                sim.step().expect("bench step");
+            }
+            rates.push(steps as f64 * n / t.elapsed().as_secs_f64());
+            cpu.push(1e9 * (cpu_seconds() - c) / (steps as f64 * n));
+        }
+        (steps, rates, cpu)
     })
 }
 
@@ -215,7 +229,7 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases:
                 let rebuilds0 = sim.contact_stats().rebuilds;
                 let split0 = sim.contact.as_ref().and_then(|c| c.timings());
                 let wall0 = Instant::now();
-                let (steps, mut rates) = time_case(&mut sim, t, repeats);
+                let (steps, mut rates, mut cpu) = time_case(&mut sim, t, repeats);
                 let wall = wall0.elapsed().as_secs_f64();
                 let split = sim.contact.as_ref().and_then(|c| c.timings()).zip(split0);
                 let (broad_fraction, narrow_fraction) = match split {
@@ -234,6 +248,7 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases:
                     min_node_steps_per_s: rates[0],
                     max_node_steps_per_s: *rates.last().unwrap(),
                     ns_per_node_step: 1e9 / med,
+                    cpu_ns_per_node_step: median(&mut cpu),
                     bytes_per_node: sim.memory_bytes() as f64 / sim.nodes() as f64,
                     contacts_per_node: 2.0 * cs.contacts as f64 / sim.nodes() as f64,
                     candidates_per_node: cs.candidates as f64 / sim.nodes() as f64,
@@ -252,7 +267,7 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases:
 fn format_row(r: &BenchRow) -> String {
     let pct = |x: Option<f64>| x.map(|v| format!("{:.0}%", 100.0 * v)).unwrap_or_else(|| "–".into());
     format!(
-        "| {:>7} | {:<9} | {:>7} | {:>9.3e} | {:>9.3e} – {:>9.3e} | {:>8.1} | {:>6.0} | {:>8.2} | {:>8.2} | {:>8.1} | {:>5} | {:>5} |",
+        "| {:>7} | {:<9} | {:>7} | {:>9.3e} | {:>9.3e} – {:>9.3e} | {:>8.1} | {:>8.1} | {:>6.0} | {:>8.2} | {:>8.2} | {:>8.1} | {:>5} | {:>5} |",
         r.nodes,
         r.case,
         r.threads,
@@ -260,6 +275,7 @@ fn format_row(r: &BenchRow) -> String {
         r.min_node_steps_per_s,
         r.max_node_steps_per_s,
         r.ns_per_node_step,
+        r.cpu_ns_per_node_step,
         r.bytes_per_node,
         r.contacts_per_node,
         r.candidates_per_node,
@@ -271,8 +287,8 @@ fn format_row(r: &BenchRow) -> String {
 
 pub fn format_table(rows: &[BenchRow]) -> String {
     let mut s = String::from(
-        "| nodes   | case      | threads | median node-steps/s | range (min – max)     | ns/node-step | B/node | contacts/node | candidates/node | rebuilds/1000 steps | broad | narrow |\n\
-         |---------|-----------|---------|-----------|-------------------------|----------|--------|----------|----------|----------|-------|-------|\n",
+        "| nodes   | case      | threads | median node-steps/s | range (min – max)     | ns/node-step | CPU ns/node-step | B/node | contacts/node | candidates/node | rebuilds/1000 steps | broad | narrow |\n\
+         |---------|-----------|---------|-----------|-------------------------|----------|----------|--------|----------|----------|----------|-------|-------|\n",
     );
     for r in rows {
         s.push_str(&format_row(r));

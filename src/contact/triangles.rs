@@ -308,9 +308,10 @@ pub struct TriangleContacts {
     area: Vec<f64>,
     nbr_start: Vec<u32>,
     nbr: Vec<u32>,
-    node_edges_start: Vec<u32>,
-    node_edges: Vec<u32>,
     grid: CellGrid,
+    /// Grid of the edge midpoints (edge–edge broad phase) and the midpoints.
+    edge_grid: CellGrid,
+    mids: Vec<DVec3>,
     x_build: Vec<DVec3>,
     /// Candidate point–triangle pairs (node, triangle), sorted by (triangle, node).
     faces: Vec<[u32; 2]>,
@@ -327,8 +328,6 @@ pub struct TriangleContacts {
     spring_prev: Option<(Vec<DVec3>, Vec<DVec3>, f64)>,
     spring_scratch: Vec<DVec3>,
     sum_scratch: Vec<f64>,
-    tri_geo: Vec<[f64; 8]>,
-    edge_geo: Vec<[f64; 4]>,
     built: bool,
     pub timings: Timings,
 }
@@ -350,22 +349,6 @@ impl TriangleContacts {
                 area[i as usize] += ar / 3.0;
             }
         }
-        let mut counts = vec![0u32; n + 1];
-        for e in &topo.edges {
-            counts[e[0] as usize + 1] += 1;
-            counts[e[1] as usize + 1] += 1;
-        }
-        for i in 0..n {
-            counts[i + 1] += counts[i];
-        }
-        let mut fill = counts[..n].to_vec();
-        let mut node_edges = vec![0u32; 2 * topo.edges.len()];
-        for (k, e) in topo.edges.iter().enumerate() {
-            for &i in e {
-                node_edges[fill[i as usize] as usize] = k as u32;
-                fill[i as usize] += 1;
-            }
-        }
         TriangleContacts {
             params,
             triangles: topo.triangles.clone(),
@@ -373,9 +356,9 @@ impl TriangleContacts {
             area,
             nbr_start: topo.nbr_start.clone(),
             nbr: topo.nbr.clone(),
-            node_edges_start: counts,
-            node_edges,
             grid: CellGrid::default(),
+            edge_grid: CellGrid::default(),
+            mids: Vec::new(),
             x_build: vec![DVec3::ZERO; n],
             faces: Vec::new(),
             anchors: Vec::new(),
@@ -388,8 +371,6 @@ impl TriangleContacts {
             spring_prev: None,
             spring_scratch: Vec::new(),
             sum_scratch: vec![0.0; par::chunks_for(n)],
-            tri_geo: Vec::new(),
-            edge_geo: Vec::new(),
             built: false,
             timings: Timings::default(),
         }
@@ -429,10 +410,7 @@ impl TriangleContacts {
         // Adhesion: a projection within the taper lies at most TAPER·lmax
         // outside T (the repulsion uses the closest point itself).
         let taper = if prm.adhesion > 0.0 { TAPER * lmax } else { 0.0 };
-        let face_reach = lmax + face_cut + taper;
-        let edge_reach = lmax + edge_cut;
-        let cell = face_reach.max(edge_reach);
-        self.grid.build(x, cell);
+        self.grid.build(x, lmax + face_cut + taper);
         let nt = self.triangles.len();
         let nc = par::chunks_for(nt);
         let mut bufs = std::mem::take(&mut self.chunk_pairs);
@@ -451,13 +429,23 @@ impl TriangleContacts {
                     let [a, b, c] = tri.map(|i| x[i as usize]);
                     let cen = (a + b + c) / 3.0;
                     let rad = (a - cen).length().max((b - cen).length()).max((c - cen).length());
-                    let reach = rad + face_cut + taper;
-                    let reach2 = reach * reach;
+                    let cut = face_cut + taper;
+                    let reach2 = (rad + cut) * (rad + cut);
+                    let m = (b - a).cross(c - a);
+                    let ml = m.length();
+                    let (n, dn) = if ml > 0.0 {
+                        (m / ml, (m / ml).dot(a))
+                    } else {
+                        (DVec3::ZERO, 0.0)
+                    };
                     local.clear();
                     this.grid.for_each_near(cen, |j, xj| {
-                        if (xj - cen).length_squared() < reach2 && !this.face_excluded(j, tri) {
+                        if (xj - cen).length_squared() < reach2
+                            && (n.dot(xj) - dn).abs() < cut
+                            && !this.face_excluded(j, tri)
+                        {
                             let (q, _) = point_triangle(xj, a, b, c);
-                            if (xj - q).length() < face_cut + taper {
+                            if (xj - q).length_squared() < cut * cut {
                                 local.push(j);
                             }
                         }
@@ -487,50 +475,55 @@ impl TriangleContacts {
             self.anchors = anchors;
         }
         self.faces = faces;
-        // Edge–edge candidates (e < g), per edge in index order.
+        // Edge–edge candidates (e < g), per edge in index order, from a grid
+        // of the edge midpoints.
         let ne = self.edges.len();
         let nce = par::chunks_for(ne);
+        let mut mids = std::mem::take(&mut self.mids);
+        mids.clear();
+        mids.extend(self.edges.iter().map(|e| 0.5 * (x[e[0] as usize] + x[e[1] as usize])));
+        self.edge_grid.build(&mids, lmax + edge_cut);
         {
             let this = &*self;
+            let mids = &mids;
             let out = par::SharedMut::new(&mut bufs);
             par::chunked_for(ne, |r| {
                 // SAFETY: each chunk writes its own buffer only.
                 let buf = unsafe { out.get(r.start / par::CHUNK) };
                 buf.clear();
-                let mut local: Vec<u32> = Vec::new();
                 for e in r {
                     let ed = this.edges[e];
                     let (p1, q1) = (x[ed[0] as usize], x[ed[1] as usize]);
-                    let mid = 0.5 * (p1 + q1);
+                    let mid = mids[e];
                     let reach = 0.5 * (q1 - p1).length() + 0.5 * lmax + edge_cut;
                     let reach2 = reach * reach;
-                    local.clear();
-                    this.grid.for_each_near(mid, |j, xj| {
-                        if (xj - mid).length_squared() < reach2 {
-                            let s = this.node_edges_start[j as usize] as usize;
-                            let t = this.node_edges_start[j as usize + 1] as usize;
-                            for &g in &this.node_edges[s..t] {
-                                if g as usize > e {
-                                    local.push(g);
-                                }
-                            }
+                    let hl = 0.5 * (q1 - p1).length();
+                    this.edge_grid.for_each_near(mid, |g, mg| {
+                        if g as usize <= e || (mg - mid).length_squared() >= reach2 {
+                            return;
                         }
-                    });
-                    local.sort_unstable();
-                    local.dedup();
-                    for &g in &local {
                         let gd = this.edges[g as usize];
-                        if this.edges_excluded(ed, gd) {
-                            continue;
+                        let (p2, q2) = (x[gd[0] as usize], x[gd[1] as usize]);
+                        // Exact bound: the closest points lie within the half lengths.
+                        let r = hl + 0.5 * (q2 - p2).length() + edge_cut;
+                        if (mg - mid).length_squared() >= r * r {
+                            return;
                         }
-                        let (_, _, c1, c2) = segment_segment(p1, q1, x[gd[0] as usize], x[gd[1] as usize]);
-                        if (c1 - c2).length() < edge_cut {
+                        if this.edges_excluded(ed, gd) {
+                            return;
+                        }
+                        let (_, _, c1, c2) = segment_segment(p1, q1, p2, q2);
+                        if (c1 - c2).length_squared() < edge_cut * edge_cut {
                             buf.push([e as u32, g]);
                         }
-                    }
+                    });
+                    // Grid order is cell order: sort this edge's partners.
+                    let start = buf.iter().rposition(|pr| pr[0] != e as u32).map_or(0, |i| i + 1);
+                    buf[start..].sort_unstable();
                 }
             });
         }
+        self.mids = mids;
         self.edge_pairs.clear();
         for b in &bufs[..nce] {
             self.edge_pairs.extend_from_slice(b);
@@ -541,14 +534,6 @@ impl TriangleContacts {
         self.stats.rebuilds += 1;
         self.built = true;
         self.timings.broad += t0.elapsed().as_secs_f64();
-        if std::env::var("CRUMPLE_DEBUG_COUNTS").is_ok() {
-            eprintln!(
-                "rebuild: {} faces, {} edge pairs, {:.1} ms",
-                self.faces.len(),
-                self.edge_pairs.len(),
-                1e3 * t0.elapsed().as_secs_f64()
-            );
-        }
     }
 
     /// Largest displacement of any node since the last rebuild.
@@ -612,46 +597,11 @@ impl TriangleContacts {
         if friction && anchors.len() != nf {
             anchors = vec![NO_ANCHOR; nf];
         }
-        // Per-triangle plane and bounding sphere, per-edge midpoint and half
-        // length, for a cheap rejection of the many candidates out of range.
-        let mut tri_geo = std::mem::take(&mut self.tri_geo);
-        tri_geo.resize(self.triangles.len(), [0.0; 8]);
-        let mut edge_geo = std::mem::take(&mut self.edge_geo);
-        edge_geo.resize(self.edges.len(), [0.0; 4]);
-        {
-            let tg = par::SharedMut::new(&mut tri_geo);
-            let tris = &self.triangles;
-            par::chunked_for(tris.len(), |r| {
-                for t in r {
-                    let [a, b, c] = tris[t].map(|i| x[i as usize]);
-                    let cen = (a + b + c) * (1.0 / 3.0);
-                    let rad = (a - cen)
-                        .length_squared()
-                        .max((b - cen).length_squared())
-                        .max((c - cen).length_squared());
-                    let m = (b - a).cross(c - a);
-                    let ml = m.length();
-                    let n = if ml > 0.0 { m / ml } else { DVec3::ZERO };
-                    // SAFETY: element t belongs to this chunk.
-                    unsafe { *tg.get(t) = [cen.x, cen.y, cen.z, rad.sqrt(), n.x, n.y, n.z, n.dot(a)] };
-                }
-            });
-            let eg = par::SharedMut::new(&mut edge_geo);
-            let edges = &self.edges;
-            par::chunked_for(edges.len(), |r| {
-                for e in r {
-                    let [p, q] = edges[e].map(|i| x[i as usize]);
-                    let m = 0.5 * (p + q);
-                    // SAFETY: element e belongs to this chunk.
-                    unsafe { *eg.get(e) = [m.x, m.y, m.z, 0.5 * (q - p).length()] };
-                }
-            });
-        }
         let face_range = prm.face_range();
         let edge_range = prm.edge_range();
         {
             let this = &*self;
-            let (tri_geo, edge_geo) = (&tri_geo, &edge_geo);
+
             let out = par::SharedMut::new(&mut outs);
             let anc = par::SharedMut::new(&mut anchors);
             par::chunked_for((ncf + nce) * par::CHUNK, |r| {
@@ -668,19 +618,36 @@ impl TriangleContacts {
                 o.springs.clear();
                 if c < ncf {
                     let lo = c * par::CHUNK;
+                    // Pairs come grouped by triangle: its plane and bounding
+                    // sphere are computed once per group, for a cheap
+                    // rejection of the many candidates out of range.
+                    let mut cur = u32::MAX;
+                    let (mut corners, mut n, mut dn, mut cen, mut reach2) =
+                        ([DVec3::ZERO; 3], DVec3::ZERO, 0.0, DVec3::ZERO, 0.0);
                     for k in lo..(lo + par::CHUNK).min(nf) {
                         let [p, t] = this.faces[k];
+                        if t != cur {
+                            cur = t;
+                            corners = this.triangles[t as usize].map(|i| x[i as usize]);
+                            let [a, b, c] = corners;
+                            cen = (a + b + c) * (1.0 / 3.0);
+                            let rad = (a - cen)
+                                .length_squared()
+                                .max((b - cen).length_squared())
+                                .max((c - cen).length_squared())
+                                .sqrt();
+                            let m = (b - a).cross(c - a);
+                            let ml = m.length();
+                            n = if ml > 0.0 { m / ml } else { DVec3::ZERO };
+                            dn = n.dot(a);
+                            reach2 = (rad + face_range) * (rad + face_range);
+                        }
                         let xp = x[p as usize];
-                        let g = &tri_geo[t as usize];
-                        let dz = g[4] * xp.x + g[5] * xp.y + g[6] * xp.z - g[7];
-                        let dc = DVec3::new(xp.x - g[0], xp.y - g[1], xp.z - g[2]);
-                        let reach = g[3] + face_range;
-                        let out_of_range = dz.abs() >= face_range || dc.length_squared() >= reach * reach;
+                        let out_of_range =
+                            (n.dot(xp) - dn).abs() >= face_range || (xp - cen).length_squared() >= reach2;
                         let ev = if out_of_range {
                             None
                         } else {
-                            let tri = this.triangles[t as usize];
-                            let corners = tri.map(|i| x[i as usize]);
                             face_pair(xp, corners[0], corners[1], corners[2], this.area[p as usize], &prm)
                         };
                         let Some(ev) = ev else {
@@ -738,17 +705,23 @@ impl TriangleContacts {
                     }
                 } else {
                     let lo = (c - ncf) * par::CHUNK;
+                    let mut cur = u32::MAX;
+                    let (mut ed, mut p1, mut q1, mut m1, mut hl1) =
+                        ([0u32; 2], DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0.0);
                     for &[e, g] in &this.edge_pairs[lo..(lo + par::CHUNK).min(ne)] {
-                        let (ge, gg) = (&edge_geo[e as usize], &edge_geo[g as usize]);
-                        let dm = DVec3::new(ge[0] - gg[0], ge[1] - gg[1], ge[2] - gg[2]);
-                        let reach = ge[3] + gg[3] + edge_range;
-                        if dm.length_squared() >= reach * reach {
+                        if e != cur {
+                            cur = e;
+                            ed = this.edges[e as usize];
+                            [p1, q1] = ed.map(|k| x[k as usize]);
+                            m1 = 0.5 * (p1 + q1);
+                            hl1 = 0.5 * (q1 - p1).length();
+                        }
+                        let gd = this.edges[g as usize];
+                        let [p2, q2] = gd.map(|k| x[k as usize]);
+                        let reach = hl1 + 0.5 * (q2 - p2).length() + edge_range;
+                        if (m1 - 0.5 * (p2 + q2)).length_squared() >= reach * reach {
                             continue;
                         }
-                        let ed = this.edges[e as usize];
-                        let gd = this.edges[g as usize];
-                        let [p1, q1] = ed.map(|k| x[k as usize]);
-                        let [p2, q2] = gd.map(|k| x[k as usize]);
                         let (en, fr) = edge_edge_repulsion(p1, q1, p2, q2, prm.edge_range(), prm.edge_stiffness);
                         if en > 0.0 {
                             o.energy += en;
@@ -806,8 +779,6 @@ impl TriangleContacts {
         }
         e += e_spring;
         self.chunk_out = outs;
-        self.tri_geo = tri_geo;
-        self.edge_geo = edge_geo;
         if friction {
             self.anchors = anchors;
         }
@@ -945,11 +916,12 @@ impl ContactModel for TriangleContacts {
     }
     fn memory_bytes(&self) -> usize {
         self.grid.memory_bytes()
-            + 24 * self.x_build.capacity()
+            + self.edge_grid.memory_bytes()
+            + 24 * (self.x_build.capacity() + self.mids.capacity())
             + 8 * (self.faces.capacity() + self.edge_pairs.capacity())
             + 16 * self.anchors.capacity()
             + 12 * self.triangles.capacity()
-            + 8 * (self.edges.capacity() + self.area.capacity() + self.node_edges.capacity())
+            + 8 * (self.edges.capacity() + self.area.capacity())
     }
     fn save_state(&self) -> (Vec<DVec3>, u64) {
         (self.x_build.clone(), self.stats.rebuilds)
