@@ -681,6 +681,17 @@ impl Config {
                     }
                     c_friction = mu;
                 }
+                if a < 0.75 * h {
+                    return Err(invalid(
+                        "sheet.lattice_constant",
+                        format!("{a:.4e} m (a/h = {:.3})", a / h),
+                        format!(
+                            "with triangle contacts, a ≥ 0.75 h = {:.4e} m: on a finer lattice a flat sheet's own \
+                             next-nearest triangles lie closer than h and would repel (use fewer nodes or kind = \"spheres\")",
+                            0.75 * h
+                        ),
+                    ));
+                }
                 if a > 4.0 * h {
                     warnings.push(format!(
                         "lattice constant a = {a:.4e} m is more than 4 h = {:.4e} m: with triangle contacts \
