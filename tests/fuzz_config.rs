@@ -41,7 +41,7 @@ const SECTIONS: &[(&str, &[&str])] = &[
         ],
     ),
     ("model", &["kind", "spring_constant", "hinge_constant"]),
-    ("contacts", &["kind", "stiffness", "skin"]),
+    ("contacts", &["kind", "stiffness", "modulus", "skin", "adhesion", "friction"]),
     (
         "confinement",
         &[
@@ -102,6 +102,7 @@ fn value(r: &mut Rng, key: &str) -> String {
         "\"seung\"",
         "\"beam\"",
         "\"spheres\"",
+        "\"triangles\"",
         "\"none\"",
         "\"sphere\"",
         "\"é\\u0000\"",
