@@ -58,7 +58,12 @@ fn bad_configs_are_refused_with_the_key_and_exit_status_2() {
         ),
         ("few", "nodes_across = 56", "nodes_across = 2", "sheet.nodes_across"),
         // Triangle contacts need a ≥ 0.75 h (here a = h/2).
-        ("fine", "nodes_across = 56", "nodes_across = 111", "sheet.lattice_constant"),
+        (
+            "fine",
+            "nodes_across = 56",
+            "nodes_across = 111",
+            "sheet.lattice_constant",
+        ),
         ("friction", "# friction = 0.0", "friction = -1.0 #", "contacts.friction"),
         ("adhesion", "# adhesion = 0.0", "adhesion = nan #", "contacts.adhesion"),
         (

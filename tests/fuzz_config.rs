@@ -41,7 +41,10 @@ const SECTIONS: &[(&str, &[&str])] = &[
         ],
     ),
     ("model", &["kind", "spring_constant", "hinge_constant"]),
-    ("contacts", &["kind", "stiffness", "modulus", "skin", "adhesion", "friction"]),
+    (
+        "contacts",
+        &["kind", "stiffness", "modulus", "skin", "adhesion", "friction"],
+    ),
     (
         "confinement",
         &[

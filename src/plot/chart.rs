@@ -691,8 +691,12 @@ pub fn render_with_layout(chart: &Chart, width: usize, height: usize) -> (Canvas
         .font_scale
         .unwrap_or(((width.min(height) as f64 / 400.0).round() as u32).max(1));
     let si = s as i64;
-    let ts = s + 1;
     let pad = 5 * si;
+    // Title one size up, smaller if it would not fit the width.
+    let ts = (1..=s + 1)
+        .rev()
+        .find(|&k| text_width(&chart.title, k) as i64 <= width as i64 - 2 * pad)
+        .unwrap_or(1);
     let tick_len = 4 * si;
     let th = text_height(s) as i64;
     let (xr, yr) = (axis_range(chart, true), axis_range(chart, false));
