@@ -319,7 +319,15 @@ pub struct TriangleContacts {
     /// Candidate edge–edge pairs (e1 < e2), sorted.
     edge_pairs: Vec<[u32; 2]>,
     chunk_out: Vec<ChunkOut>,
-    chunk_pairs: Vec<Vec<[u32; 2]>>,
+    chunk_pairs: Vec<Vec<[u32; 3]>>,
+    /// Distance of each candidate pair at the last build (rounded down):
+    /// a pair can be in range only while it exceeds the range by less than
+    /// twice the largest displacement since.
+    face_dist: Vec<f32>,
+    edge_dist: Vec<f32>,
+    /// Largest displacement since the build, set by `update*` for the next
+    /// evaluation only (∞ otherwise: no gating).
+    disp: f64,
     stats: ContactStats,
     adhesion_energy: f64,
     pending_dissipation: f64,
@@ -330,6 +338,18 @@ pub struct TriangleContacts {
     sum_scratch: Vec<f64>,
     built: bool,
     pub timings: Timings,
+}
+
+/// `d` as f32, rounded towards zero (so the stored distance never exceeds
+/// the true one).
+#[inline]
+fn round_down(d: f64) -> f32 {
+    let f = d as f32;
+    if f as f64 > d && f > 0.0 {
+        f32::from_bits(f.to_bits() - 1)
+    } else {
+        f
+    }
 }
 
 #[inline]
@@ -365,6 +385,9 @@ impl TriangleContacts {
             edge_pairs: Vec::new(),
             chunk_out: Vec::new(),
             chunk_pairs: Vec::new(),
+            face_dist: Vec::new(),
+            edge_dist: Vec::new(),
+            disp: f64::INFINITY,
             stats: ContactStats::default(),
             adhesion_energy: 0.0,
             pending_dissipation: 0.0,
@@ -423,7 +446,7 @@ impl TriangleContacts {
                 // SAFETY: each chunk writes its own buffer only.
                 let buf = unsafe { out.get(r.start / par::CHUNK) };
                 buf.clear();
-                let mut local: Vec<u32> = Vec::new();
+                let mut local: Vec<(u32, f32)> = Vec::new();
                 for t in r {
                     let tri = this.triangles[t];
                     let [a, b, c] = tri.map(|i| x[i as usize]);
@@ -445,19 +468,22 @@ impl TriangleContacts {
                             && !this.face_excluded(j, tri)
                         {
                             let (q, _) = point_triangle(xj, a, b, c);
-                            if (xj - q).length_squared() < cut * cut {
-                                local.push(j);
+                            let d2 = (xj - q).length_squared();
+                            if d2 < cut * cut {
+                                local.push((j, round_down(d2.sqrt())));
                             }
                         }
                     });
-                    local.sort_unstable();
-                    buf.extend(local.iter().map(|&j| [j, t as u32]));
+                    local.sort_unstable_by_key(|e| e.0);
+                    buf.extend(local.iter().map(|&(j, d)| [j, t as u32, d.to_bits()]));
                 }
             });
         }
         let mut faces = Vec::new();
+        self.face_dist.clear();
         for b in &bufs[..nc] {
-            faces.extend_from_slice(b);
+            faces.extend(b.iter().map(|f| [f[0], f[1]]));
+            self.face_dist.extend(b.iter().map(|f| f32::from_bits(f[2])));
         }
         // Carry friction anchors over to the new list (both sorted by (t, p)).
         if prm.friction > 0.0 {
@@ -513,8 +539,9 @@ impl TriangleContacts {
                             return;
                         }
                         let (_, _, c1, c2) = segment_segment(p1, q1, p2, q2);
-                        if (c1 - c2).length_squared() < edge_cut * edge_cut {
-                            buf.push([e as u32, g]);
+                        let d2 = (c1 - c2).length_squared();
+                        if d2 < edge_cut * edge_cut {
+                            buf.push([e as u32, g, round_down(d2.sqrt()).to_bits()]);
                         }
                     });
                     // Grid order is cell order: sort this edge's partners.
@@ -525,10 +552,13 @@ impl TriangleContacts {
         }
         self.mids = mids;
         self.edge_pairs.clear();
+        self.edge_dist.clear();
         for b in &bufs[..nce] {
-            self.edge_pairs.extend_from_slice(b);
+            self.edge_pairs.extend(b.iter().map(|f| [f[0], f[1]]));
+            self.edge_dist.extend(b.iter().map(|f| f32::from_bits(f[2])));
         }
         self.chunk_pairs = bufs;
+        self.disp = 0.0;
         self.x_build.copy_from_slice(x);
         self.stats.candidates = (self.faces.len() + self.edge_pairs.len()) as u64;
         self.stats.rebuilds += 1;
@@ -599,6 +629,11 @@ impl TriangleContacts {
         }
         let face_range = prm.face_range();
         let edge_range = prm.edge_range();
+        // Pairs farther than range + 2·(displacement since the build) at the
+        // build cannot be in range now.
+        let disp = std::mem::replace(&mut self.disp, f64::INFINITY);
+        let face_gate = face_range + 2.0 * disp;
+        let edge_gate = edge_range + 2.0 * disp;
         {
             let this = &*self;
 
@@ -625,6 +660,13 @@ impl TriangleContacts {
                     let (mut corners, mut n, mut dn, mut cen, mut reach2) =
                         ([DVec3::ZERO; 3], DVec3::ZERO, 0.0, DVec3::ZERO, 0.0);
                     for k in lo..(lo + par::CHUNK).min(nf) {
+                        if this.face_dist[k] as f64 >= face_gate {
+                            if friction {
+                                // SAFETY: pair k belongs to this chunk.
+                                unsafe { *anc.get(k) = NO_ANCHOR };
+                            }
+                            continue;
+                        }
                         let [p, t] = this.faces[k];
                         if t != cur {
                             cur = t;
@@ -708,7 +750,10 @@ impl TriangleContacts {
                     let mut cur = u32::MAX;
                     let (mut ed, mut p1, mut q1, mut m1, mut hl1) =
                         ([0u32; 2], DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0.0);
-                    for &[e, g] in &this.edge_pairs[lo..(lo + par::CHUNK).min(ne)] {
+                    for (k, &[e, g]) in this.edge_pairs[lo..(lo + par::CHUNK).min(ne)].iter().enumerate() {
+                        if this.edge_dist[lo + k] as f64 >= edge_gate {
+                            continue;
+                        }
                         if e != cur {
                             cur = e;
                             ed = this.edges[e as usize];
@@ -893,12 +938,12 @@ impl ForceTerm for TriangleContacts {
 
 impl ContactModel for TriangleContacts {
     fn update(&mut self, x: &[DVec3]) -> bool {
-        if !self.built || self.max_displacement(x) > 0.5 * self.params.skin {
-            self.rebuild(x);
-            true
+        let d = if self.built {
+            self.max_displacement(x)
         } else {
-            false
-        }
+            f64::INFINITY
+        };
+        self.update_with_displacement(x, d)
     }
     fn build_positions(&self) -> Option<&[DVec3]> {
         self.built.then_some(&self.x_build[..])
@@ -908,6 +953,7 @@ impl ContactModel for TriangleContacts {
             self.rebuild(x);
             true
         } else {
+            self.disp = max_displacement;
             false
         }
     }
@@ -918,7 +964,7 @@ impl ContactModel for TriangleContacts {
         self.grid.memory_bytes()
             + self.edge_grid.memory_bytes()
             + 24 * (self.x_build.capacity() + self.mids.capacity())
-            + 8 * (self.faces.capacity() + self.edge_pairs.capacity())
+            + 12 * (self.faces.capacity() + self.edge_pairs.capacity())
             + 16 * self.anchors.capacity()
             + 12 * self.triangles.capacity()
             + 8 * (self.edges.capacity() + self.area.capacity())
