@@ -9,7 +9,9 @@
 //! * [`run`], [`output`]: the run loop with its observers and files;
 //! * [`analysis`]: curvature, strain, facets, fits, focusing (numerics);
 //!   [`plot`]: PNG figures (charts, material maps, 3D renders), std only;
-//! * [`bench`]: throughput measurements.
+//! * [`bench`]: throughput measurements;
+//! * [`rod`]: the planar rod model (discrete elastica, issue 8), validated
+//!   against [`theory`].
 //!
 //! Parallel loops go through [`par`], which makes every result independent
 //! of the number of threads.
@@ -28,6 +30,7 @@ pub mod minimize;
 pub mod output;
 pub mod par;
 pub mod plot;
+pub mod rod;
 pub mod run;
 pub mod setup;
 pub mod sim;
