@@ -132,6 +132,12 @@ enum Cmd {
     /// Print the theory baselines (elastic loop, fold, puckered cylinder,
     /// d-cone, bilateral confinement) beside the published values.
     Theory,
+    /// Planar rod model (discrete elastica): scenarios compared with the
+    /// theory baselines (see README, Planar elastica).
+    Rod {
+        #[command(subcommand)]
+        case: RodCmd,
+    },
     /// Measure node-steps per second (see README, Performance).
     Bench {
         /// Sheet sizes in nodes (about), comma separated.
@@ -150,6 +156,166 @@ enum Cmd {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+}
+
+#[derive(Subcommand)]
+enum RodCmd {
+    /// Clamped–clamped Euler buckling load vs 4π²BW/L0² at several resolutions.
+    Euler {
+        /// Segment counts, comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "50,100,200")]
+        segments: Vec<usize>,
+        /// End shortening Δ/L0 of the post-buckled check.
+        #[arg(long, default_value_t = 1e-3)]
+        post_delta: f64,
+        /// Output folder for the CSV files (none: print only).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+    },
+    /// Elastic loop (thesis §2.3): E = a BW/l vs a = 18.33 at several resolutions.
+    Loop {
+        /// Segment counts, comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "50,100,200")]
+        segments: Vec<usize>,
+        /// Output folder for the CSV files (none: print only).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+    },
+    /// Puckered cylinder (Cerda & Mahadevan 2005 §3): θ_c, b³k_c/B, ξ/b vs ε.
+    Cylinder {
+        /// Segments of the ring.
+        #[arg(long, default_value_t = 1200)]
+        segments: usize,
+        /// ε path (visited in order), comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "0.1,0.07,0.05,0.035")]
+        eps: Vec<f64>,
+        /// Follow the large-ε branch (0.1 … 0.55) to the loss of the symmetric fold instead (≈ 10 min).
+        #[arg(long, conflicts_with = "eps")]
+        branch: bool,
+        /// Output folder for the CSV files (none: print only).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+    },
+    /// Bilateral confinement (Deboeuf et al. 2024, seed-002 sheet, L0 = 23.5 cm):
+    /// T(Δ), motifs, snap-throughs, S-shape / Yin-Yang; --sweep for the phase diagram.
+    Bilateral {
+        /// Wall gap h/L0 (seed-002 fig. 2b/3b: h = 10 mm → 0.04255; sweep: ignored).
+        #[arg(long)]
+        h_over_l0: Option<f64>,
+        /// Segments (sweep: the least per run).
+        #[arg(long)]
+        segments: Option<usize>,
+        /// Largest compression Δ/L0 (default 0.12; sweep 0.6).
+        #[arg(long)]
+        delta_max: Option<f64>,
+        /// Nominal step Δ/L0 (default 5e-4; sweep 2e-3).
+        #[arg(long)]
+        d_delta: Option<f64>,
+        /// Wall friction coefficient (quasi-static Coulomb; not validated).
+        #[arg(long, default_value_t = 0.0)]
+        mu: f64,
+        /// Stop this many steps after the Yin-Yang first appears (0: go on to --delta-max).
+        #[arg(long)]
+        stop_after_yinyang: Option<usize>,
+        /// Record shapes at these Δ/L0, comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "0.02,0.04,0.06,0.08,0.1")]
+        shapes_at: Vec<f64>,
+        /// Sweep over h/L0 (n_max fit, phase-diagram CSV) instead of one run.
+        #[arg(long)]
+        sweep: bool,
+        /// Sweep gaps h/L0, comma separated.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "0.05,0.07,0.1,0.15,0.2,0.25",
+            requires = "sweep"
+        )]
+        ratios: Vec<f64>,
+        /// Sweep: segments per gap, n_seg = max(--segments, this · L0/h).
+        #[arg(long, default_value_t = 10.0, requires = "sweep")]
+        segs_per_h: f64,
+        /// Output folder for the CSV files (none: print only).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+    },
+    /// The long validation runs (all sections ≈ 1 h on one core; see README).
+    Validate {
+        /// Sections: euler loop cylinder bilateral friction sweep (default: all).
+        sections: Vec<String>,
+        /// Fine sweep (more gaps, finer steps; hours).
+        #[arg(long)]
+        fine: bool,
+        /// Output folder for the CSV files (none: print only).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+    },
+}
+
+fn rod(case: RodCmd) -> ExitCode {
+    use crumple::rod::commands as rc;
+    let result = match case {
+        RodCmd::Euler {
+            segments,
+            post_delta,
+            out,
+        } => rc::euler(&rc::EulerOptions { segments, post_delta }, out.as_deref()),
+        RodCmd::Loop { segments, out } => rc::elastic_loop(&rc::LoopOptions { segments }, out.as_deref()),
+        RodCmd::Cylinder {
+            segments,
+            eps,
+            branch,
+            out,
+        } => rc::cylinder(&rc::CylinderOptions { segments, eps, branch }, out.as_deref()),
+        RodCmd::Bilateral {
+            h_over_l0,
+            segments,
+            delta_max,
+            d_delta,
+            mu,
+            stop_after_yinyang,
+            shapes_at,
+            sweep,
+            ratios,
+            segs_per_h,
+            out,
+        } => {
+            let d = if sweep {
+                rc::BilateralOptions::sweep_default()
+            } else {
+                rc::BilateralOptions::default()
+            };
+            let o = rc::BilateralOptions {
+                h_over_l0: h_over_l0.unwrap_or(d.h_over_l0),
+                segments: segments.unwrap_or(d.segments),
+                delta_max: delta_max.unwrap_or(d.delta_max),
+                d_delta: d_delta.unwrap_or(d.d_delta),
+                mu,
+                stop_after_yinyang: match stop_after_yinyang {
+                    Some(0) => None,
+                    Some(k) => Some(k),
+                    None => d.stop_after_yinyang,
+                },
+                shapes_at: if sweep { Vec::new() } else { shapes_at },
+            };
+            let s = sweep.then_some(rc::SweepOptions { ratios, segs_per_h });
+            rc::bilateral(&o, s.as_ref(), out.as_deref())
+        }
+        RodCmd::Validate { sections, fine, out } => rc::validate(&sections, fine, out.as_deref()),
+    };
+    match result {
+        Ok(text) => {
+            print!("{text}");
+            ExitCode::SUCCESS
+        }
+        Err(e @ rc::RodError::Input(_)) => {
+            eprintln!("error: {e}");
+            ExitCode::from(EXIT_INPUT)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
 }
 
 fn load(path: &Option<PathBuf>) -> Result<Config, crumple::config::ConfigError> {
@@ -323,6 +489,7 @@ fn dispatch(cmd: Cmd) -> ExitCode {
             };
             report(crumple::run::resume(&dir, &opts), &dir, quiet)
         }
+        Cmd::Rod { case } => rod(case),
         Cmd::Bench {
             nodes,
             thread_counts,

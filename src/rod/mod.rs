@@ -69,8 +69,11 @@
 //!   motifs, snap-throughs, S-shape and Yin-Yang, phase diagram sweep;
 //! * [`elastica`]: exact nonlinear free segment, the large-slope version of
 //!   seed 002 eq. 6 used as a second baseline.
+//!
+//! [`commands`] wraps them as the `crumple rod` subcommands (tables and CSV files).
 
 pub mod bilateral;
+pub mod commands;
 pub mod cylinder;
 pub mod elastic_loop;
 pub mod elastica;
