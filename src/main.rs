@@ -166,7 +166,7 @@ enum RodCmd {
         #[arg(long, value_delimiter = ',', default_value = "50,100,200")]
         segments: Vec<usize>,
         /// End shortening Δ/L0 of the post-buckled check.
-        #[arg(long, default_value_t = 1e-3)]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 1e-3)]
         post_delta: f64,
         /// Output folder for the CSV files (none: print only).
         #[arg(short, long)]
@@ -187,7 +187,12 @@ enum RodCmd {
         #[arg(long, default_value_t = 1200)]
         segments: usize,
         /// ε path (visited in order), comma separated.
-        #[arg(long, value_delimiter = ',', default_value = "0.1,0.07,0.05,0.035")]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "0.1,0.07,0.05,0.035",
+            allow_negative_numbers = true
+        )]
         eps: Vec<f64>,
         /// Follow the large-ε branch (0.1 … 0.55) to the loss of the symmetric fold instead (≈ 10 min).
         #[arg(long, conflicts_with = "eps")]
@@ -200,19 +205,19 @@ enum RodCmd {
     /// T(Δ), motifs, snap-throughs, S-shape / Yin-Yang; --sweep for the phase diagram.
     Bilateral {
         /// Wall gap h/L0 (seed-002 fig. 2b/3b: h = 10 mm → 0.04255; sweep: ignored).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         h_over_l0: Option<f64>,
         /// Segments (sweep: the least per run).
         #[arg(long)]
         segments: Option<usize>,
         /// Largest compression Δ/L0 (default 0.12; sweep 0.6).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         delta_max: Option<f64>,
         /// Nominal step Δ/L0 (default 5e-4; sweep 2e-3).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         d_delta: Option<f64>,
         /// Wall friction coefficient (quasi-static Coulomb; not validated).
-        #[arg(long, default_value_t = 0.0)]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
         mu: f64,
         /// Stop this many steps after the Yin-Yang first appears (0: go on to --delta-max).
         #[arg(long)]
