@@ -204,8 +204,8 @@ enum RodCmd {
     /// Bilateral confinement (Deboeuf et al. 2024, seed-002 sheet, L0 = 23.5 cm):
     /// T(Δ), motifs, snap-throughs, S-shape / Yin-Yang; --sweep for the phase diagram.
     Bilateral {
-        /// Wall gap h/L0 (seed-002 fig. 2b/3b: h = 10 mm → 0.04255; sweep: ignored).
-        #[arg(long, allow_negative_numbers = true)]
+        /// Wall gap h/L0 (default 0.1; seed-002 fig. 2b/3b: h = 10 mm → 0.04255).
+        #[arg(long, allow_negative_numbers = true, conflicts_with = "sweep")]
         h_over_l0: Option<f64>,
         /// Segments (sweep: the least per run).
         #[arg(long)]
@@ -243,7 +243,7 @@ enum RodCmd {
         #[arg(short, long)]
         out: Option<PathBuf>,
     },
-    /// The long validation runs (all sections ≈ 1 h on one core; see README).
+    /// The long validation runs (minutes to hours per section; measured times in the README).
     Validate {
         /// Sections: euler loop cylinder bilateral friction sweep (default: all).
         sections: Vec<String>,
