@@ -681,14 +681,14 @@ impl Config {
                     }
                     c_friction = mu;
                 }
-                if a < 0.75 * h {
+                if a < 0.6 * h {
                     return Err(invalid(
                         "sheet.lattice_constant",
                         format!("{a:.4e} m (a/h = {:.3})", a / h),
                         format!(
-                            "with triangle contacts, a ≥ 0.75 h = {:.4e} m: on a finer lattice a flat sheet's own \
+                            "with triangle contacts, a ≥ 0.6 h = {:.4e} m: on a finer lattice a flat sheet's own \
                              next-nearest triangles lie closer than h and would repel (use fewer nodes or kind = \"spheres\")",
-                            0.75 * h
+                            0.6 * h
                         ),
                     ));
                 }

@@ -57,7 +57,7 @@ fn bad_configs_are_refused_with_the_key_and_exit_status_2() {
             "material.youngs_modulus",
         ),
         ("few", "nodes_across = 56", "nodes_across = 2", "sheet.nodes_across"),
-        // Triangle contacts need a ≥ 0.75 h (here a = h/2).
+        // Triangle contacts need a ≥ 0.6 h (here a = h/2).
         (
             "fine",
             "nodes_across = 56",

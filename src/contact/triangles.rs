@@ -1291,3 +1291,38 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod limit_tests {
+    use super::*;
+    use crate::lattice::{Shape, generate};
+
+    /// The smallest lattice constant the config allows (0.6 h): a flat sheet
+    /// does not touch itself; at 0.5 h it would.
+    #[test]
+    fn flat_sheets_do_not_touch_themselves_down_to_a_of_0_6_h() {
+        for (a_over_h, touches) in [(0.6, false), (1.0, false), (0.5, true)] {
+            let h = 1.0;
+            let m = generate(
+                Shape::Rectangle {
+                    width: 12.0 * a_over_h,
+                    height: 10.0 * a_over_h,
+                },
+                a_over_h,
+                0.3,
+            );
+            let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
+            let prm = TriangleParams {
+                thickness: h,
+                pressure_modulus: 1.0,
+                edge_stiffness: 1.0,
+                adhesion: 0.0,
+                friction: 0.0,
+                skin: 0.5 * h,
+            };
+            let c = TriangleContacts::new(&topo, &m.reference, prm);
+            let e = c.energy_brute_force(&m.reference);
+            assert_eq!(e > 0.0, touches, "a = {a_over_h} h: self-contact energy {e}");
+        }
+    }
+}
