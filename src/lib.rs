@@ -16,6 +16,7 @@
 
 pub mod analysis;
 pub mod analyze;
+pub mod beam;
 pub mod bench;
 pub mod checkpoint;
 pub mod config;
