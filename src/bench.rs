@@ -1,7 +1,8 @@
 //! Throughput benchmarks (`crumple bench`): node-steps per second of the
 //! full time step (integration, forces, contact-list maintenance) for
 //! square Seung sheets, with bonded forces alone and with node-sphere
-//! contacts in a crumpled state (Φ ≈ 0.3), on several thread counts.
+//! contacts in a crumpled state (Φ ≈ 0.3), on several thread counts; the
+//! `beam` case is the beam-element sheet with bonded forces alone.
 //!
 //! The crumpled states are made by the engine itself (a fast compression
 //! in a shrinking sphere) and cached under `target/bench-cache/`, so the
@@ -175,7 +176,7 @@ fn time_case(sim: &mut Simulation, threads: usize, repeats: usize) -> (u64, Vec<
 pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases: &[String]) -> Vec<BenchRow> {
     let mut rows = Vec::new();
     for &nodes in sizes {
-        for case in ["bonded", "contacts", "triangles"] {
+        for case in ["bonded", "beam", "contacts", "triangles"] {
             if !cases.iter().any(|c| c == case) {
                 continue;
             }
@@ -186,7 +187,12 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases:
                 _ => "none",
             };
             let contacts = kind != "none";
-            let cfg = square_config(nodes, kind, contacts.then_some(0.0), None);
+            let mut cfg = square_config(nodes, kind, contacts.then_some(0.0), None);
+            // "beam": the beam-element sheet (isotropic_plate section),
+            // bonded forces only, flat, beside Seung's "bonded".
+            if case == "beam" {
+                cfg.model.kind = "beam".into();
+            }
             // A shell that does not move keeps the crumpled state confined.
             let cfg = if contacts {
                 let mut c = cfg;

@@ -16,7 +16,7 @@ use std::io::Read;
 
 pub const MAGIC: &[u8; 8] = b"CRMPCKPT";
 /// Bump when the layout changes; older files are refused with a message.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Checkpoint {
@@ -37,6 +37,13 @@ pub struct Checkpoint {
     pub contact_extra: Vec<f64>,
     /// Confinement protocol state (see `Confinement::save_state`).
     pub confinement: Vec<f64>,
+    /// Beam model: orientations (4 per node, `[w, x, y, z]`), angular
+    /// velocities, plastic state (see `BeamTerm::plastic_flat`) and plastic
+    /// work; empty and 0 for the Seung model.
+    pub beam_q: Vec<f64>,
+    pub beam_w: Vec<DVec3>,
+    pub beam_plastic: Vec<f64>,
+    pub plastic_work: f64,
     /// Snapshot list of the .pvd so far.
     pub pvd: Vec<(f64, String)>,
     /// The time series text so far (header included).
@@ -152,6 +159,10 @@ impl Checkpoint {
         w.u64(self.contact_rebuilds);
         w.f64s(&self.contact_extra);
         w.f64s(&self.confinement);
+        w.f64s(&self.beam_q);
+        w.vecs(&self.beam_w);
+        w.f64s(&self.beam_plastic);
+        w.f64(self.plastic_work);
         w.u64(self.pvd.len() as u64);
         for (t, f) in &self.pvd {
             w.f64(*t);
@@ -194,6 +205,10 @@ impl Checkpoint {
             let contact_rebuilds = r.u64()?;
             let contact_extra = r.f64s()?;
             let confinement = r.f64s()?;
+            let beam_q = r.f64s()?;
+            let beam_w = r.vecs()?;
+            let beam_plastic = r.f64s()?;
+            let plastic_work = r.f64()?;
             let np = r.len(16)?;
             let mut pvd = Vec::with_capacity(np);
             for _ in 0..np {
@@ -213,6 +228,10 @@ impl Checkpoint {
                 contact_rebuilds,
                 contact_extra,
                 confinement,
+                beam_q,
+                beam_w,
+                beam_plastic,
+                plastic_work,
                 pvd,
                 timeseries,
             })
@@ -252,6 +271,10 @@ mod tests {
             contact_rebuilds: 9,
             contact_extra: vec![0.25, -0.5],
             confinement: vec![0.1, 0.2, 0.3],
+            beam_q: vec![1.0, 0.0, -0.0, 1e-300],
+            beam_w: vec![DVec3::new(0.5, -2.0, 3.0)],
+            beam_plastic: vec![1e-9; 8],
+            plastic_work: 2.5e-7,
             pvd: vec![(0.0, "snapshots/a.vtu".into()), (1.0, "snapshots/b.vtu".into())],
             timeseries: "step,time\n0,0\n".into(),
         }

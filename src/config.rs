@@ -107,9 +107,15 @@ fn default_seed() -> u64 {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Model {
-    /// seung
+    /// seung | beam
     #[serde(default = "default_model")]
     pub kind: String,
+    /// beam: cross-section, "isotropic_plate" (default), "plate_calibrated" or "thesis".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub section: Option<String>,
+    /// beam: yield stress σ_s (Pa); default: elastic.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub yield_stress: Option<f64>,
     /// Expert override of the spring constant k (N/m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spring_constant: Option<f64>,
@@ -124,6 +130,8 @@ impl Default for Model {
     fn default() -> Self {
         Model {
             kind: default_model(),
+            section: None,
+            yield_stress: None,
             spring_constant: None,
             hinge_constant: None,
         }
@@ -340,6 +348,16 @@ pub struct Derived {
     /// Model thickness h = 2√2 √(K/k) (m).
     pub model_thickness: f64,
     pub node_mass: f64,
+    /// seung | beam
+    pub model: String,
+    /// Beam model: the cross-section name (None for Seung).
+    pub beam_section: Option<String>,
+    /// Beam model: yield stress σ_s (Pa); None: elastic.
+    pub yield_stress: Option<f64>,
+    /// Poisson ratio ν (1/3 for Seung).
+    pub poisson_ratio: f64,
+    /// Beam model: scalar rotational inertia I of a node (kg m²); 0 for Seung.
+    pub rotational_inertia: f64,
     /// Node spheres: k_c; triangles: edge–edge barrier k_e (N/m).
     pub contact_stiffness: f64,
     pub contact_diameter: f64,
@@ -427,7 +445,20 @@ impl Config {
         let y = positive("material.youngs_modulus", m.youngs_modulus)?;
         let h = positive("material.thickness", m.thickness)?;
         let rho = positive("material.density", m.density)?;
-        if let Some(nu) = m.poisson_ratio
+        let is_beam = self.model.kind == "beam";
+        if is_beam
+            && let Some(nu) = m.poisson_ratio
+            && !(nu.is_finite() && nu > -1.0 && nu < 0.5)
+        {
+            return Err(invalid(
+                "material.poisson_ratio",
+                nu,
+                "the beam model takes a Poisson ratio in (−1, 0.5)",
+            ));
+        }
+        let poisson = m.poisson_ratio.unwrap_or(1.0 / 3.0);
+        if !is_beam
+            && let Some(nu) = m.poisson_ratio
             && (nu - 1.0 / 3.0).abs() > 1e-6
         {
             return Err(invalid(
@@ -618,13 +649,49 @@ impl Config {
             (n, 2 * n, 3 * n, 3 * n, shape.shape().area(), r)
         };
         // Model constants.
-        if self.model.kind != "seung" {
+        if self.model.kind != "seung" && !is_beam {
             return Err(invalid(
                 "model.kind",
                 format!("\"{}\"", self.model.kind),
-                "\"seung\" (the beam model is not available yet)",
+                "one of \"seung\", \"beam\"",
             ));
         }
+        let beam_only = [
+            ("model.section", self.model.section.is_some()),
+            ("model.yield_stress", self.model.yield_stress.is_some()),
+        ];
+        let seung_only = [
+            ("model.spring_constant", self.model.spring_constant.is_some()),
+            ("model.hinge_constant", self.model.hinge_constant.is_some()),
+        ];
+        if !is_beam && let Some((key, _)) = beam_only.iter().find(|(_, set)| *set) {
+            return Err(invalid(
+                key,
+                format!("set with model.kind = \"{}\"", self.model.kind),
+                "model.section and model.yield_stress need model.kind = \"beam\"",
+            ));
+        }
+        if is_beam && let Some((key, _)) = seung_only.iter().find(|(_, set)| *set) {
+            return Err(invalid(
+                key,
+                "set with model.kind = \"beam\"",
+                "model.spring_constant and model.hinge_constant are Seung-model overrides (model.kind = \"seung\")",
+            ));
+        }
+        let section_name = if is_beam {
+            let name = self.model.section.clone().unwrap_or_else(|| "isotropic_plate".into());
+            if crate::forces::beam::section_by_name(&name, a, h).is_none() {
+                return Err(invalid(
+                    "model.section",
+                    format!("\"{name}\""),
+                    "one of \"isotropic_plate\" (default), \"plate_calibrated\", \"thesis\"",
+                ));
+            }
+            Some(name)
+        } else {
+            None
+        };
+        let yield_stress = opt_positive("model.yield_stress", self.model.yield_stress)?;
         let k = opt_positive("model.spring_constant", self.model.spring_constant)?.unwrap_or(3f64.sqrt() / 2.0 * y * h);
         let kappa_mat = y * h * h * h / (12.0 * (1.0 - 1.0 / 9.0));
         let kh =
@@ -799,7 +866,24 @@ impl Config {
         // Time step from the stiffest terms: ω² ≤ (6k + 64K/a² + 6k_c + k_w)/m
         // (springs: exact maximum of the triangular lattice; hinges: bound
         // from an alternating out-of-plane mode; contacts: six neighbours).
-        let omega = ((6.0 * k + 64.0 * kh / (a * a) + kc_node + kw) / mass).sqrt();
+        // Beams: the kernel's Gershgorin bound on an interior node (a small
+        // hexagonal patch has the same interior rows as any sheet).
+        let (omega, inertia, kappa) = if let Some(name) = &section_name {
+            let sec = crate::forces::beam::section_by_name(name, a, h).unwrap();
+            let p = crate::forces::beam::params(a, h, y, poisson, sec, yield_stress, mass);
+            let patch = crate::beam::lattice::hexagon(3, a);
+            let x: Vec<glam::DVec3> = patch.x.iter().map(|p| glam::DVec3::from_array(*p)).collect();
+            let term = crate::forces::beam::BeamTerm::new(&x, &patch.edges, p);
+            let wb = 2.0 / term.stable_time_step();
+            let kappa_b = sec.lattice_bending_modulus(a, y, poisson);
+            ((wb * wb + (kc_node + kw) / mass).sqrt(), term.inertia, kappa_b)
+        } else {
+            (
+                ((6.0 * k + 64.0 * kh / (a * a) + kc_node + kw) / mass).sqrt(),
+                0.0,
+                kappa,
+            )
+        };
         let dt_stable = 2.0 / omega;
         let i = &self.integrator;
         if !(i.safety.is_finite() && i.safety > 0.0 && i.safety <= 1.0) {
@@ -958,6 +1042,11 @@ impl Config {
             stretching_modulus: 2.0 * k / 3f64.sqrt(),
             model_thickness: h_model,
             node_mass: mass,
+            model: self.model.kind.clone(),
+            beam_section: section_name,
+            yield_stress,
+            poisson_ratio: poisson,
+            rotational_inertia: inertia,
             contact_stiffness: kc,
             contact_diameter: a,
             contact_skin: skin,

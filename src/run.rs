@@ -69,6 +69,8 @@ pub struct Summary {
     pub kinetic: f64,
     pub work: f64,
     pub dissipated: f64,
+    /// Plastic work of a plastic beam sheet (J); included in `dissipated`.
+    pub plastic_work: f64,
     /// (work − dissipated − ΔE_total) / work.
     pub relative_balance_error: f64,
     pub force: f64,
@@ -85,9 +87,14 @@ pub fn resolved_toml(cfg: &Config, d: &Derived) -> String {
     c.sheet.lattice_constant = Some(d.lattice_constant);
     c.sheet.nodes_across = None;
     c.sheet.perturbation = Some(d.perturbation);
-    c.material.poisson_ratio = Some(1.0 / 3.0);
-    c.model.spring_constant = Some(d.spring_constant);
-    c.model.hinge_constant = Some(d.hinge_constant);
+    c.material.poisson_ratio = Some(d.poisson_ratio);
+    if d.beam_section.is_some() {
+        c.model.section.clone_from(&d.beam_section);
+        c.model.yield_stress = d.yield_stress;
+    } else {
+        c.model.spring_constant = Some(d.spring_constant);
+        c.model.hinge_constant = Some(d.hinge_constant);
+    }
     if c.contacts.kind != "none" {
         c.contacts.stiffness = Some(d.contact_stiffness);
         c.contacts.skin = Some(d.contact_skin);
@@ -120,7 +127,7 @@ pub fn resolved_toml(cfg: &Config, d: &Derived) -> String {
     s
 }
 
-const HEADER: &str = "step,time,radius_ratio,volume_fraction,stretching,bending,contact,wall,kinetic,total,work,dissipated,balance_error,pressure,force,adhesion,contacts,wall_contacts,candidates,rebuilds,radius_of_gyration,kinetic_temperature,bath_temperature";
+const HEADER: &str = "step,time,radius_ratio,volume_fraction,stretching,bending,contact,wall,kinetic,total,work,dissipated,balance_error,pressure,force,adhesion,contacts,wall_contacts,candidates,rebuilds,radius_of_gyration,kinetic_temperature,bath_temperature,plastic_work";
 
 struct Observer {
     dir: PathBuf,
@@ -172,7 +179,7 @@ impl Observer {
         use std::fmt::Write as _;
         writeln!(
             self.csv,
-            "{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{}",
             s.step,
             cols.join(","),
             cs.contacts,
@@ -181,7 +188,8 @@ impl Observer {
             cs.rebuilds,
             fmt_f64(s.radius_of_gyration()),
             fmt_f64(s.kinetic_temperature()),
-            fmt_f64(s.thermostat.map(|t| t.kt(s.step)).unwrap_or(0.0))
+            fmt_f64(s.thermostat.map(|t| t.kt(s.step)).unwrap_or(0.0)),
+            fmt_f64(s.plastic_work())
         )
         .expect("writing to a String");
         Ok(())
@@ -208,6 +216,14 @@ impl Observer {
             contact_rebuilds,
             contact_extra: s.contact.as_ref().map(|c| c.save_extra()).unwrap_or_default(),
             confinement: s.confinement.as_ref().map(|c| c.save_state()).unwrap_or_default(),
+            beam_q: s
+                .beam
+                .as_ref()
+                .map(|b| b.q.iter().flatten().copied().collect())
+                .unwrap_or_default(),
+            beam_w: s.beam.as_ref().map(|b| b.w.clone()).unwrap_or_default(),
+            beam_plastic: s.beam.as_ref().map(|b| b.plastic_flat()).unwrap_or_default(),
+            plastic_work: s.plastic_work(),
             pvd: self.pvd.clone(),
             timeseries: self.csv.clone(),
         };
@@ -226,7 +242,17 @@ impl Observer {
             return Ok(());
         }
         // Energy densities, curvatures, strain (serial: same bits for any thread count).
-        let nf = crate::analyze::fields::NodeFields::compute(&s.x, &s.x0, &s.topo.triangles, &s.elastic);
+        let nf = match &s.beam {
+            Some(b) => {
+                let (st, be) = b.node_energies(&s.x);
+                crate::analyze::fields::NodeFields::from_node_energies(&s.x, &s.x0, &s.topo.triangles, st, be)
+            }
+            None => crate::analyze::fields::NodeFields::compute(&s.x, &s.x0, &s.topo.triangles, &s.elastic),
+        };
+        let plastic = s
+            .beam
+            .as_ref()
+            .map(|b| (b.sheet.node_plastic_strain(), b.sheet.node_plastic_work()));
         let disp: Vec<DVec3> = s.x.iter().zip(&s.x0).map(|(a, b)| *a - *b).collect();
         let mut fields = vec![
             vtk::Field::Vector("displacement", &disp),
@@ -234,6 +260,10 @@ impl Observer {
             vtk::Field::Vector("reference", &s.x0),
         ];
         fields.extend(nf.vtk_fields());
+        if let Some((strain, work)) = &plastic {
+            fields.push(vtk::Field::Scalar("plastic_strain", strain));
+            fields.push(vtk::Field::Scalar("plastic_work", work));
+        }
         let doc = vtk::vtu(&s.x, &s.topo.triangles, &fields);
         let path = self.dir.join(&name);
         output::write_atomic(&path, doc.as_bytes()).map_err(io(&path))?;
@@ -405,6 +435,20 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary, RunError> {
         c.restore_state(&ck.contact_x_build, ck.contact_rebuilds);
         c.restore_extra(&ck.contact_extra).map_err(RunError::Resume)?;
     }
+    if let Some(b) = sim.beam.as_mut() {
+        let n = b.q.len();
+        if ck.beam_q.len() != 4 * n || ck.beam_w.len() != n || !b.set_plastic_flat(&ck.beam_plastic) {
+            return Err(RunError::Resume(
+                "the checkpoint's beam state does not match the beam sheet of the config".into(),
+            ));
+        }
+        for (q, c) in b.q.iter_mut().zip(ck.beam_q.chunks_exact(4)) {
+            q.copy_from_slice(c);
+        }
+        b.w.clone_from(&ck.beam_w);
+        b.plastic_work = ck.plastic_work;
+        b.sheet.plastic_work = ck.plastic_work;
+    }
     sim.compute_forces();
     sim.work = ck.work;
     sim.dissipated = ck.dissipated;
@@ -570,6 +614,7 @@ fn make_summary(
         kinetic: sim.kinetic_energy(),
         work: sim.work,
         dissipated: sim.dissipated,
+        plastic_work: sim.plastic_work(),
         relative_balance_error: (sim.work - sim.dissipated - (total - obs.e0)) / sim.work.abs().max(f64::MIN_POSITIVE),
         force: o.force,
         pressure: o.pressure,
@@ -672,6 +717,19 @@ pub fn check_report(cfg: &Config, d: &Derived) -> String {
     );
     line("model thickness 2√2√(K/k)", format!("{:.6e} m", d.model_thickness));
     line("node mass", format!("{:.6e} kg", d.node_mass));
+    if let Some(sec) = &d.beam_section {
+        line(
+            "model",
+            format!(
+                "beam, section {sec}, ν = {:.4}, {} (κ above is the beam lattice's)",
+                d.poisson_ratio,
+                d.yield_stress
+                    .map(|y| format!("yield stress {y:.4e} Pa"))
+                    .unwrap_or_else(|| "elastic".into())
+            ),
+        );
+        line("rotational inertia I", format!("{:.6e} kg m²", d.rotational_inertia));
+    }
     if cfg.contacts.kind == "triangles" {
         line(
             "contact modulus / edge barrier / skin",

@@ -6,6 +6,7 @@ use crate::contact::ContactModel;
 use crate::contact::spheres::NodeSpheres;
 use crate::contact::triangles::{TriangleContacts, TriangleParams};
 use crate::forces::ForceTerm;
+use crate::forces::beam::BeamTerm;
 use crate::forces::seung::SeungSheet;
 use crate::lattice;
 use crate::sim::Simulation;
@@ -19,12 +20,31 @@ pub fn build(cfg: &Config, d: &Derived) -> Simulation {
     let x0 = mesh.reference.clone();
     let mut x = x0.clone();
     lattice::perturb_heights(&mut x, d.perturbation, cfg.sheet.seed);
-    let elastic: Vec<Box<dyn ForceTerm>> = vec![Box::new(SeungSheet::new(
-        &topo,
-        &x0,
-        d.spring_constant,
-        d.hinge_constant,
-    ))];
+    let beam = d.beam_section.as_ref().map(|name| {
+        let a = d.lattice_constant;
+        let h = cfg.material.thickness;
+        let sec = crate::forces::beam::section_by_name(name, a, h).expect("validated section");
+        let p = crate::forces::beam::params(
+            a,
+            h,
+            cfg.material.youngs_modulus,
+            d.poisson_ratio,
+            sec,
+            d.yield_stress,
+            d.node_mass,
+        );
+        BeamTerm::new(&x0, &topo.edges, p)
+    });
+    let elastic: Vec<Box<dyn ForceTerm>> = if beam.is_some() {
+        Vec::new()
+    } else {
+        vec![Box::new(SeungSheet::new(
+            &topo,
+            &x0,
+            d.spring_constant,
+            d.hinge_constant,
+        ))]
+    };
     let contact: Option<Box<dyn ContactModel>> = match cfg.contacts.kind.as_str() {
         "spheres" => Some(Box::new(NodeSpheres::new(
             &topo,
@@ -70,5 +90,8 @@ pub fn build(cfg: &Config, d: &Derived) -> Simulation {
         confinement,
     );
     sim.thermostat = d.thermostat;
+    if let Some(b) = beam {
+        sim.set_beam(b);
+    }
     sim
 }

@@ -17,6 +17,7 @@
 //! as dissipated, so work = Δ(energy) + dissipation holds to the bounded
 //! O(Δt²) error of the leapfrog, with no drift.
 
+use crate::beam::math as bm;
 use crate::confinement::{Confinement, ConfinementObs};
 use crate::contact::{ContactModel, ContactStats};
 use crate::forces::{EnergyKind, ForceTerm};
@@ -142,6 +143,9 @@ pub struct Simulation {
     /// Langevin heat bath acting in the damping substeps (None: plain
     /// viscous damping, i.e. zero temperature).
     pub thermostat: Option<crate::thermostat::Thermostat>,
+    /// Beam-element sheet with its rotational state (`model.kind = "beam"`);
+    /// None for the Seung model (no rotational degrees of freedom).
+    pub beam: Option<crate::forces::beam::BeamTerm>,
     scratch: Vec<[f64; 4]>,
     scratch1: Vec<f64>,
     /// The closing half kick and damping of the last step are not done yet.
@@ -182,6 +186,7 @@ impl Simulation {
             dissipated: 0.0,
             energies: Energies::default(),
             thermostat: None,
+            beam: None,
             scratch: vec![[0.0; 4]; par::chunks_for(n)],
             scratch1: vec![0.0; par::chunks_for(n)],
             pending: false,
@@ -194,16 +199,30 @@ impl Simulation {
         self.x.len()
     }
 
-    /// Zero and recompute all forces at the current positions.
+    /// Zero and recompute all forces at the current positions (a beam
+    /// sheet's plastic state is not changed).
     pub fn compute_forces(&mut self) {
         self.f.iter_mut().for_each(|v| *v = DVec3::ZERO);
-        self.accumulate_forces_with(None);
+        self.accumulate_forces_with(None, false);
+    }
+
+    /// Attach a beam sheet (rotational state at rest) and recompute the forces.
+    pub fn set_beam(&mut self, beam: crate::forces::beam::BeamTerm) {
+        assert_eq!(beam.q.len(), self.nodes());
+        self.beam = Some(beam);
+        self.compute_forces();
+    }
+
+    /// Plastic work so far (J; 0 without a plastic beam sheet). It is
+    /// included in `dissipated`.
+    pub fn plastic_work(&self) -> f64 {
+        self.beam.as_ref().map_or(0.0, |b| b.plastic_work)
     }
 
     /// Add all forces at the current positions into `f` (already zeroed).
     /// `max_disp`: the largest displacement since the last contact-list
     /// build, if the caller measured it.
-    fn accumulate_forces_with(&mut self, max_disp: Option<f64>) {
+    fn accumulate_forces_with(&mut self, max_disp: Option<f64>, plastic_update: bool) {
         let x = &self.x;
         let f = &mut self.f;
         let mut en = Energies::default();
@@ -211,6 +230,12 @@ impl Simulation {
             let e = t.add_forces_split(x, f);
             en.stretching += e.stretching;
             en.bending += e.bending;
+        }
+        if let Some(b) = &mut self.beam {
+            let (s, bend, wp) = b.evaluate(x, f, plastic_update);
+            en.stretching += s;
+            en.bending += bend;
+            self.dissipated += wp;
         }
         if let Some(c) = &mut self.contact {
             match max_disp {
@@ -320,7 +345,8 @@ impl Simulation {
         if let Some(c) = &mut self.confinement {
             c.advance(dt);
         }
-        self.accumulate_forces_with(xb.map(|_| max_b2.sqrt()));
+        self.rotate(pending);
+        self.accumulate_forces_with(xb.map(|_| max_b2.sqrt()), true);
         // The closing B(Δt/2) O(Δt/2) is left pending: it is fused into the
         // next step's first pass, or done by `sync` when an observer needs
         // the velocities at the full step.
@@ -359,6 +385,91 @@ impl Simulation {
             d * half_m
         });
         self.dissipated += diss;
+        self.close_rotation();
+    }
+
+    /// Rotational noise streams are keyed like the translational ones, with
+    /// node indices shifted by the node count (independent numbers).
+    fn rot_bath(&self, step: u64, half: u64, inertia: f64) -> HalfStepBath {
+        let decay = (-0.5 * self.damping * self.dt).exp();
+        let noise = self.thermostat.map(|t| {
+            let sigma = ((1.0 - decay * decay) * t.kt(step) / inertia).sqrt();
+            (t, t.key(step, half), sigma)
+        });
+        HalfStepBath { decay, noise }
+    }
+
+    /// The rotational part of a step: [closing B O of the previous step if
+    /// `pending`], O(Δt/2) B(Δt/2) on ω and the drift
+    /// q ← normalize(exp(ωΔt) q); zeroes the moments. Same arithmetic as
+    /// the translational pass and `close_rotation`.
+    fn rotate(&mut self, pending: bool) {
+        let Some(inertia) = self.beam.as_ref().map(|b| b.inertia) else {
+            return;
+        };
+        let n = self.nodes();
+        let dt = self.dt;
+        let kick = (1.0 / inertia) * (0.5 * dt);
+        let half_i = 0.5 * inertia;
+        let bath_b = self.rot_bath(self.step.wrapping_sub(1), 1, inertia);
+        let bath_a = self.rot_bath(self.step, 0, inertia);
+        let b = self.beam.as_mut().unwrap();
+        let (w, m, q) = (
+            SharedMut::new(&mut b.w),
+            SharedMut::new(&mut b.m),
+            SharedMut::new(&mut b.q),
+        );
+        let [diss_b, diss, _, _] = par::chunked_reduce(
+            n,
+            &mut self.scratch,
+            [0.0; 4],
+            |a, b| [a[0] + b[0], a[1] + b[1], 0.0, 0.0],
+            |r| {
+                let (mut db, mut d) = (0.0, 0.0);
+                for i in r {
+                    // SAFETY: node i belongs to this chunk only.
+                    let (wi, mi, qi) = unsafe { (w.get(i), m.get(i), q.get(i)) };
+                    if pending {
+                        db += close_half_step(wi, *mi, kick, &bath_b, n + i);
+                    }
+                    let w2 = wi.length_squared();
+                    let mut ww = bath_a.apply(*wi, n + i);
+                    d += w2 - ww.length_squared();
+                    ww += *mi * kick;
+                    *mi = DVec3::ZERO;
+                    let th = ww * dt;
+                    *qi = bm::qnormalize(bm::qmul(bm::qexp(th.to_array()), *qi));
+                    *wi = ww;
+                }
+                [db * half_i, d * half_i, 0.0, 0.0]
+            },
+        );
+        if pending {
+            self.dissipated += diss_b;
+        }
+        self.dissipated += diss;
+    }
+
+    /// The closing B(Δt/2) O(Δt/2) on ω (the rotational part of `sync`).
+    fn close_rotation(&mut self) {
+        let Some(inertia) = self.beam.as_ref().map(|b| b.inertia) else {
+            return;
+        };
+        let n = self.nodes();
+        let kick = (1.0 / inertia) * (0.5 * self.dt);
+        let half_i = 0.5 * inertia;
+        let bath = self.rot_bath(self.step.wrapping_sub(1), 1, inertia);
+        let b = self.beam.as_mut().unwrap();
+        let (w, m) = (SharedMut::new(&mut b.w), &b.m);
+        let diss = par::chunked_sum(n, &mut self.scratch1, |r| {
+            let mut d = 0.0;
+            for i in r {
+                // SAFETY: disjoint chunks.
+                d += close_half_step(unsafe { w.get(i) }, m[i], kick, &bath, n + i);
+            }
+            d * half_i
+        });
+        self.dissipated += diss;
     }
 
     /// The O half step `half` (0: opening, 1: closing) of the step that
@@ -380,7 +491,14 @@ impl Simulation {
     /// Kinetic energy ½ m Σ v² at the full step (J).
     pub fn kinetic_energy(&self) -> f64 {
         assert!(!self.pending, "kinetic energy asked before Simulation::sync");
-        0.5 * self.mass * self.v.iter().map(|v| v.length_squared()).sum::<f64>()
+        0.5 * self.mass * self.v.iter().map(|v| v.length_squared()).sum::<f64>() + self.rotational_kinetic_energy()
+    }
+
+    /// Rotational kinetic energy ½ I Σ ω² at the full step (J; 0 without rotations).
+    pub fn rotational_kinetic_energy(&self) -> f64 {
+        self.beam.as_ref().map_or(0.0, |b| {
+            0.5 * b.inertia * b.w.iter().map(|w| w.length_squared()).sum::<f64>()
+        })
     }
 
     /// Kinetic energy of the energy books: ½ m Σ v₋·v₊, the product of the
@@ -391,7 +509,10 @@ impl Simulation {
     /// has in the stiff lattice modes.
     pub fn leapfrog_kinetic_energy(&self) -> f64 {
         let f2: f64 = self.f.iter().map(|f| f.length_squared()).sum();
-        self.kinetic_energy() - self.dt * self.dt / (8.0 * self.mass) * f2
+        let rot = self.beam.as_ref().map_or(0.0, |b| {
+            self.dt * self.dt / (8.0 * b.inertia) * b.m.iter().map(|m| m.length_squared()).sum::<f64>()
+        });
+        self.kinetic_energy() - self.dt * self.dt / (8.0 * self.mass) * f2 - rot
     }
 
     /// Total mechanical energy of the books: potential + leapfrog kinetic (J).
@@ -409,7 +530,8 @@ impl Simulation {
 
     /// Kinetic temperature k_B T_kin = m Σ|v|² / (3N) (J).
     pub fn kinetic_temperature(&self) -> f64 {
-        2.0 * self.kinetic_energy() / (3.0 * self.nodes() as f64)
+        let trans = self.kinetic_energy() - self.rotational_kinetic_energy();
+        2.0 * trans / (3.0 * self.nodes() as f64)
     }
 
     /// Radius of gyration, Rg² = Σ|r − r̄|²/N (m).
@@ -463,6 +585,12 @@ impl Simulation {
         let mut out = vec![0.0; self.nodes()];
         for t in &self.elastic {
             t.node_energies(&self.x, &mut out);
+        }
+        if let Some(b) = &self.beam {
+            let (s, bend) = b.node_energies(&self.x);
+            for (o, (s, bend)) in out.iter_mut().zip(s.iter().zip(&bend)) {
+                *o += s + bend;
+            }
         }
         out
     }

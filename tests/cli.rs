@@ -64,6 +64,25 @@ fn bad_configs_are_refused_with_the_key_and_exit_status_2() {
             "material.poisson_ratio",
         ),
         ("shape", "shape = \"square\"", "shape = \"triangle\"", "sheet.shape"),
+        ("model", "kind = \"seung\" ", "kind = \"rods\" ", "model.kind"),
+        (
+            "section",
+            "kind = \"seung\" ",
+            "kind = \"beam\"\nsection = \"i_beam\" ",
+            "model.section",
+        ),
+        (
+            "yield",
+            "kind = \"seung\" ",
+            "kind = \"beam\"\nyield_stress = -1.0 ",
+            "model.yield_stress",
+        ),
+        (
+            "yield-seung",
+            "kind = \"seung\" ",
+            "kind = \"seung\"\nyield_stress = 1e6 ",
+            "model.yield_stress",
+        ),
         (
             "fast",
             "shrink_speed = 1.0",

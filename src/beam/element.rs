@@ -327,6 +327,12 @@ pub fn eval_beam<const OFFS: bool, const RET: bool, const DAMP: bool>(
             || g[4].abs().max(g[5].abs()) > y[3] * tol;
         if outside {
             (out.plastic_work, out.plastic_strain) = return_map(c, &mut g, &mut e, p);
+            // Recompute from the moved rest state, so that a later frozen
+            // evaluation of this state (a resumed checkpoint) gives the same bits.
+            for k in 0..6 {
+                e[k] = def.e[k] - p[k];
+            }
+            g = generalized_forces(c, &e);
         }
     }
     out.energy = energy_parts(&e, &g);

@@ -2,6 +2,7 @@
 //! energy) into the force array and returns its energy. Terms that depend
 //! on time (confinement) get the time through their own protocol state.
 
+pub mod beam;
 pub mod hinges;
 pub mod seung;
 pub mod springs;
