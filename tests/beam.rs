@@ -201,3 +201,58 @@ fn seung_and_beam_energies_along_a_crumpling_run() {
         );
     }
 }
+
+/// Langevin bath on the rotations: a free beam sheet at 0.1 κ has
+/// ½ I ⟨ω²⟩ = (3/2) k_BT per node, like ½ m ⟨v²⟩ (noise variance k_BT/I).
+#[test]
+fn free_beam_sheet_has_the_bath_temperature_in_both_translation_and_rotation() {
+    let cfg = Config::from_toml(
+        r#"
+[material]
+youngs_modulus = 1e9
+thickness = 1e-4
+density = 1000.0
+[sheet]
+shape = "hexagon"
+diagonal = 2.4e-3
+nodes_across = 25
+[model]
+kind = "beam"
+[contacts]
+kind = "none"
+[confinement]
+kind = "none"
+[integrator]
+damping = 2e5
+[thermostat]
+temperature = "0.1 kappa"
+seed = 11
+[output]
+snapshots = false
+[run]
+max_steps = 1000000
+"#,
+    )
+    .unwrap();
+    let d = cfg.derive().unwrap();
+    let kt = d.thermostat.unwrap().kt_start;
+    let mut sim = crumple::setup::build(&cfg, &d);
+    let n = sim.nodes() as f64;
+    for _ in 0..4000 {
+        sim.step().unwrap();
+    }
+    let (mut rot, mut tr, mut k) = (0.0, 0.0, 0.0);
+    for _ in 0..400 {
+        for _ in 0..10 {
+            sim.step().unwrap();
+        }
+        sim.sync();
+        rot += sim.rotational_kinetic_energy() / (1.5 * n * kt);
+        tr += sim.kinetic_temperature() / kt;
+        k += 1.0;
+    }
+    let (rot, tr) = (rot / k, tr / k);
+    eprintln!("beam sheet: ⟨T_kin⟩/T = {tr:.4}, ½I⟨ω²⟩/(3/2 kT) = {rot:.4}");
+    assert!((tr - 1.0).abs() < 0.03, "translational temperature {tr} T");
+    assert!((rot - 1.0).abs() < 0.03, "rotational temperature {rot} T");
+}
