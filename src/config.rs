@@ -98,6 +98,26 @@ pub struct Sheet {
     pub perturbation: Option<f64>,
     #[serde(default = "default_seed")]
     pub seed: u64,
+    /// Start folded once (thesis fig. 5.1C, 5.4): see [`Fold`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fold: Option<Fold>,
+}
+
+/// A once-folded initial state: the part of the sheet beyond the fold line
+/// x = x_min + `at` × width (parallel to y) is laid back over the rest at
+/// midplane separation `separation`, joined by a circular loop of radius
+/// `loop_radius` through both leg ends (the loop bulges beyond the line).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fold {
+    /// Fold line as a fraction of the sheet's x extent, in (0, 1).
+    pub at: f64,
+    /// Leg separation (m); default h (the bottom of the adhesion well).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub separation: Option<f64>,
+    /// Loop radius (m), more than separation/2; default 2 h.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub loop_radius: Option<f64>,
 }
 
 fn default_seed() -> u64 {
@@ -193,6 +213,10 @@ pub struct ConfinementCfg {
     /// Stop when the total confining force reaches this value (N).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stop_force: Option<f64>,
+    /// After stop_radius_ratio / stop_volume_fraction is reached, hold the
+    /// shell at that radius for this many more steps (then stop).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hold_steps: Option<u64>,
 }
 fn default_confinement() -> String {
     "sphere".into()
@@ -370,6 +394,11 @@ pub struct Derived {
     pub timeseries_interval: u64,
     pub snapshot_interval: u64,
     pub perturbation: f64,
+    /// Folded initial state (sheet.fold), lengths resolved.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fold: Option<FoldOut>,
+    /// Steps the shell holds its final radius (confinement.hold_steps).
+    pub hold_steps: u64,
     pub estimated_memory_bytes: u64,
     pub warnings: Vec<String>,
 }
@@ -390,6 +419,38 @@ impl ShapeOut {
             ShapeOut::Disk { diameter } => Shape::Disk { diameter },
         }
     }
+}
+
+/// A validated [`Fold`] with its defaults filled in.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct FoldOut {
+    pub at: f64,
+    pub separation: f64,
+    pub loop_radius: f64,
+}
+
+fn validate_fold(f: &Fold, h: f64) -> Result<FoldOut, ConfigError> {
+    if !(f.at.is_finite() && f.at > 0.0 && f.at < 1.0) {
+        return Err(invalid(
+            "sheet.fold.at",
+            f.at,
+            "must be a fraction of the sheet's x extent in (0, 1)",
+        ));
+    }
+    let separation = opt_positive("sheet.fold.separation", f.separation)?.unwrap_or(h);
+    let loop_radius = opt_positive("sheet.fold.loop_radius", f.loop_radius)?.unwrap_or(2.0 * h);
+    if loop_radius <= 0.5 * separation {
+        return Err(invalid(
+            "sheet.fold.loop_radius",
+            loop_radius,
+            format!("must exceed separation/2 = {:.4e} m", 0.5 * separation),
+        ));
+    }
+    Ok(FoldOut {
+        at: f.at,
+        separation,
+        loop_radius,
+    })
 }
 
 /// Largest shell displacement per step allowed, in units of h.
@@ -573,6 +634,10 @@ impl Config {
                     "must be ≥ 0 and smaller than the sheet (m)",
                 ));
             }
+        };
+        let fold = match &s.fold {
+            None => None,
+            Some(f) => Some(validate_fold(f, h)?),
         };
         // Node count without building the mesh: area over area per node.
         let est_nodes = (shape.shape().area() / (3f64.sqrt() / 2.0 * a * a)).ceil();
@@ -892,6 +957,17 @@ impl Config {
         } else {
             u64::MAX
         };
+        let hold_steps = c.hold_steps.unwrap_or(0);
+        if hold_steps > 0 {
+            if c.kind != "sphere" || r_final <= 0.0 {
+                return Err(invalid(
+                    "confinement.hold_steps",
+                    hold_steps,
+                    "needs confinement.kind = \"sphere\" with stop_radius_ratio or stop_volume_fraction (the radius to hold)",
+                ));
+            }
+            steps = steps.saturating_add(hold_steps);
+        }
         if let Some(ms) = self.run.max_steps {
             if ms == 0 {
                 return Err(invalid("run.max_steps", 0, "must be ≥ 1"));
@@ -979,6 +1055,8 @@ impl Config {
             timeseries_interval: ts,
             snapshot_interval: snap,
             perturbation,
+            fold,
+            hold_steps,
             estimated_memory_bytes,
             warnings,
         })

@@ -110,12 +110,16 @@ pub fn resolved_toml(cfg: &Config, d: &Derived) -> String {
         crate::VERSION
     );
     s.push_str(&toml::to_string(&c).unwrap_or_default());
-    s.push_str("\n# Derived quantities (not read back).\n[derived]\n");
+    s.push_str("\n# Derived quantities (not read back).\n");
     if let Ok(toml::Value::Table(t)) = toml::Value::try_from(d) {
         let mut t = t;
         t.remove("shape");
         t.remove("warnings");
-        s.push_str(&toml::to_string(&t).unwrap_or_default());
+        // Nested under `derived` so that sub-tables (the bath, the fold)
+        // become [derived.thermostat] and the file stays valid TOML.
+        let mut outer = toml::Table::new();
+        outer.insert("derived".into(), toml::Value::Table(t));
+        s.push_str(&toml::to_string(&outer).unwrap_or_default());
     }
     s
 }
@@ -410,7 +414,7 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary, RunError> {
     sim.dissipated = ck.dissipated;
     let o = sim.confinement_obs().unwrap_or_default();
     if sim.step >= d.steps
-        || (d.final_radius > 0.0 && o.radius <= d.final_radius)
+        || (d.hold_steps == 0 && d.final_radius > 0.0 && o.radius <= d.final_radius)
         || cfg.confinement.stop_force.is_some_and(|f| o.force >= f)
     {
         return Err(RunError::Resume(format!(
@@ -489,8 +493,16 @@ fn drive(
             return Err(RunError::BlowUp(e));
         }
         let o = sim.confinement_obs().unwrap_or_default();
+        // confinement.hold_steps: at the final radius the shell stops and
+        // stays (its speed, 0 from here, is part of the checkpoint); the
+        // run ends at d.steps, which counts the hold.
+        if d.hold_steps > 0 && r_stop > 0.0 && o.radius <= r_stop {
+            if let Some(c) = sim.confinement.as_mut() {
+                c.set_speed(0.0);
+            }
+        }
         let done = sim.step >= d.steps
-            || (r_stop > 0.0 && o.radius <= r_stop)
+            || (d.hold_steps == 0 && r_stop > 0.0 && o.radius <= r_stop)
             || stops.stop_force.is_some_and(|f| o.force >= f);
         let stop = STOP.load(std::sync::atomic::Ordering::SeqCst) || opts.stop_at_step == Some(sim.step);
         if done
@@ -514,7 +526,7 @@ fn drive(
         if done {
             if stops.stop_force.is_some_and(|f| o.force >= f) {
                 status = "completed: confining force reached".to_string();
-            } else if r_stop > 0.0 && o.radius <= r_stop {
+            } else if d.hold_steps == 0 && r_stop > 0.0 && o.radius <= r_stop {
                 status = "completed: final radius reached".into();
             } else {
                 status = "completed: step limit reached".into();

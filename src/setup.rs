@@ -12,12 +12,47 @@ use crate::sim::Simulation;
 use crate::topology::Topology;
 use glam::DVec3;
 
+/// Fold the flat sheet once (`sheet.fold`): nodes beyond the fold line
+/// x_f = x_min + at (x_max − x_min) go, by their distance s = x − x_f along
+/// the sheet, first round a circular loop of radius R through (x_f, 0) and
+/// (x_f, d) that bulges to x > x_f (arc length R (2π − 2β), sin β = d/2R),
+/// then back along the top leg z = d towards −x. Lengths along x are kept
+/// (isometric in x, y unchanged); the kinks where the loop meets the legs
+/// relax in the first steps.
+pub fn fold(x: &mut [DVec3], f: &crate::config::FoldOut) {
+    let (lo, hi) = x
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.x), b.max(p.x)));
+    let xf = lo + f.at * (hi - lo);
+    let (d, r) = (f.separation, f.loop_radius);
+    let beta = (0.5 * d / r).asin();
+    let xc = xf + (r * r - 0.25 * d * d).sqrt();
+    let arc = r * (std::f64::consts::TAU - 2.0 * beta);
+    for p in x.iter_mut() {
+        let s = p.x - xf;
+        if s <= 0.0 {
+            continue;
+        }
+        if s < arc {
+            let phi = std::f64::consts::PI + beta + s / r;
+            p.x = xc + r * phi.cos();
+            p.z = 0.5 * d + r * phi.sin();
+        } else {
+            p.x = xf - (s - arc);
+            p.z = d;
+        }
+    }
+}
+
 /// The sheet, its initial (perturbed) positions and the simulation.
 pub fn build(cfg: &Config, d: &Derived) -> Simulation {
     let mesh = lattice::generate(d.shape.shape(), d.lattice_constant, cfg.sheet.orientation.to_radians());
     let topo = Topology::build(mesh.node_count(), &mesh.triangles).expect("validated mesh");
     let x0 = mesh.reference.clone();
     let mut x = x0.clone();
+    if let Some(f) = &d.fold {
+        fold(&mut x, f);
+    }
     lattice::perturb_heights(&mut x, d.perturbation, cfg.sheet.seed);
     let elastic: Vec<Box<dyn ForceTerm>> = vec![Box::new(SeungSheet::new(
         &topo,
@@ -71,4 +106,58 @@ pub fn build(cfg: &Config, d: &Derived) -> Simulation {
     );
     sim.thermostat = d.thermostat;
     sim
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{Config, DEFAULT_CONFIG};
+
+    #[test]
+    fn fold_lays_the_far_part_over_at_the_separation_and_keeps_bond_lengths_plausible() {
+        let text = DEFAULT_CONFIG.replace("seed = 1 ", "fold = { at = 0.5 }\nseed = 1 ");
+        let cfg = Config::from_toml(&text).unwrap();
+        let d = cfg.derive().unwrap();
+        let f = d.fold.unwrap();
+        let h = cfg.material.thickness;
+        assert_eq!((f.at, f.separation, f.loop_radius), (0.5, h, 2.0 * h));
+        let mesh = lattice::generate(d.shape.shape(), d.lattice_constant, 0.0);
+        let mut x = mesh.reference.clone();
+        fold(&mut x, &f);
+        let (lo, hi) = mesh
+            .reference
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.x), b.max(p.x)));
+        let xf = lo + 0.5 * (hi - lo);
+        let (mut bottom, mut top) = (0, 0);
+        for (p, q) in x.iter().zip(&mesh.reference) {
+            if q.x <= xf {
+                assert_eq!(p, q);
+                bottom += 1;
+            } else if (p.z - h).abs() < 1e-15 && p.x < xf {
+                top += 1;
+            }
+        }
+        assert!(bottom > 0 && top > 0 && top < bottom, "{bottom} {top}");
+        // No bond is stretched, and none shortened below the loop's chords.
+        let topo = Topology::build(mesh.node_count(), &mesh.triangles).unwrap();
+        for e in &topo.edges {
+            let (i, j) = (e[0] as usize, e[1] as usize);
+            let l = (x[i] - x[j]).length() / (mesh.reference[i] - mesh.reference[j]).length();
+            assert!(l <= 1.0 + 1e-9 && l > 0.3, "edge {i}-{j}: {l}");
+        }
+        // Bad values are refused, naming the key.
+        for (bad, key) in [
+            ("fold = { at = 1.0 }", "sheet.fold.at"),
+            ("fold = { at = 0.5, separation = -1.0 }", "sheet.fold.separation"),
+            ("fold = { at = 0.5, loop_radius = 1e-6 }", "sheet.fold.loop_radius"),
+        ] {
+            let cfg = Config::from_toml(&DEFAULT_CONFIG.replace("seed = 1 ", &format!("{bad}\nseed = 1 "))).unwrap();
+            let e = cfg.derive().unwrap_err().to_string();
+            assert!(e.contains(key), "{e}");
+        }
+        assert!(
+            Config::from_toml(&DEFAULT_CONFIG.replace("seed = 1 ", "fold = { at = 0.5, gap = 1 }\nseed = 1 ")).is_err()
+        );
+    }
 }
