@@ -496,10 +496,12 @@ fn drive(
         // confinement.hold_steps: at the final radius the shell stops and
         // stays (its speed, 0 from here, is part of the checkpoint); the
         // run ends at d.steps, which counts the hold.
-        if d.hold_steps > 0 && r_stop > 0.0 && o.radius <= r_stop {
-            if let Some(c) = sim.confinement.as_mut() {
-                c.set_speed(0.0);
-            }
+        if d.hold_steps > 0
+            && r_stop > 0.0
+            && o.radius <= r_stop
+            && let Some(c) = sim.confinement.as_mut()
+        {
+            c.set_speed(0.0);
         }
         let done = sim.step >= d.steps
             || (d.hold_steps == 0 && r_stop > 0.0 && o.radius <= r_stop)

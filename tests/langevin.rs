@@ -179,3 +179,64 @@ fn langevin_runs_are_thread_count_independent_and_seed_dependent() {
     );
     assert!(a != run(2, 2), "different seeds gave the same trajectory");
 }
+
+/// confinement.hold_steps: the shell stops at the final radius and stays
+/// there, heated, for exactly the held steps; a resumed run holds too.
+#[test]
+fn confinement_holds_the_final_radius_for_hold_steps() {
+    let text = r#"
+[material]
+youngs_modulus = 1e9
+thickness = 1e-4
+density = 1000.0
+[sheet]
+shape = "hexagon"
+diagonal = 1.4e-3
+lattice_constant = 2e-4
+[contacts]
+kind = "triangles"
+[confinement]
+kind = "sphere"
+shrink_speed = 30.0
+stop_radius_ratio = 0.8
+hold_steps = 3000
+[thermostat]
+temperature = "0 kappa"
+temperature_end = "0.5 kappa"
+[output]
+snapshots = false
+timeseries_interval = 100
+"#;
+    let cfg = Config::from_toml(text).unwrap();
+    let d = cfg.derive().unwrap();
+    assert_eq!(d.hold_steps, 3000);
+    let shrink = d.steps - 3000;
+    let dir = std::env::temp_dir().join(format!("crumple-hold-{}", std::process::id()));
+    let opts = |stop| crumple::run::RunOptions {
+        quiet: true,
+        overwrite: true,
+        stop_at_step: stop,
+    };
+    // Stop in the middle of the hold and resume.
+    let e = crumple::run::run(&cfg, &d, &dir, &opts(Some(shrink + 1500)));
+    assert!(matches!(e, Err(crumple::run::RunError::Interrupted(_))));
+    let s = crumple::run::resume(&dir, &opts(None)).unwrap();
+    assert_eq!(s.steps, d.steps);
+    assert!(s.status.contains("step limit"), "{}", s.status);
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let rr: Vec<(u64, f64)> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (c[0].parse().unwrap(), c[2].parse().unwrap())
+        })
+        .collect();
+    let held: Vec<f64> = rr.iter().filter(|(st, _)| *st >= shrink + 100).map(|r| r.1).collect();
+    assert!(held.len() >= 25, "{} held rows", held.len());
+    assert!(held.iter().all(|&r| r == held[0] && (r - 0.8).abs() < 1e-3), "{held:?}");
+    // Validation: nothing to hold without a final radius.
+    let bad = Config::from_toml(&text.replace("stop_radius_ratio = 0.8", "stop_force = 1e9")).unwrap();
+    assert!(bad.derive().unwrap_err().to_string().contains("confinement.hold_steps"));
+    std::fs::remove_dir_all(&dir).ok();
+}
