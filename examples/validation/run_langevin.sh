@@ -34,8 +34,10 @@ for name in phantom:phantom_heating selfavoiding:selfavoiding_heating fold:fold_
     cfg=$out/$dir.quick.toml
   fi
   start=$(date +%s)
-  "$bin" run "$cfg" -o "$out/$dir" --overwrite --quiet
+  rc=0
+  "$bin" run "$cfg" -o "$out/$dir" --overwrite --quiet || rc=$?
+  [ "$rc" = 0 ] || echo "$dir: crumple exited with status $rc (the time series up to the stop is analysed)"
   end=$(date +%s)
-  echo "$dir $((end - start)) s" | tee -a "$out/times.txt"
+  echo "$dir $((end - start)) s (exit $rc)" | tee -a "$out/times.txt"
 done
 python3 "$here/analyze_langevin.py" "$out"
