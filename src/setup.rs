@@ -115,7 +115,7 @@ mod tests {
 
     #[test]
     fn fold_lays_the_far_part_over_at_the_separation_and_keeps_bond_lengths_plausible() {
-        let text = DEFAULT_CONFIG.replace("seed = 1 ", "fold = { at = 0.5 }\nseed = 1 ");
+        let text = DEFAULT_CONFIG.replacen("seed = 1 ", "fold = { at = 0.5 }\nseed = 1 ", 1);
         let cfg = Config::from_toml(&text).unwrap();
         let d = cfg.derive().unwrap();
         let f = d.fold.unwrap();
@@ -152,12 +152,12 @@ mod tests {
             ("fold = { at = 0.5, separation = -1.0 }", "sheet.fold.separation"),
             ("fold = { at = 0.5, loop_radius = 1e-6 }", "sheet.fold.loop_radius"),
         ] {
-            let cfg = Config::from_toml(&DEFAULT_CONFIG.replace("seed = 1 ", &format!("{bad}\nseed = 1 "))).unwrap();
+            let cfg = Config::from_toml(&DEFAULT_CONFIG.replacen("seed = 1 ", &format!("{bad}\nseed = 1 "), 1)).unwrap();
             let e = cfg.derive().unwrap_err().to_string();
             assert!(e.contains(key), "{e}");
         }
         assert!(
-            Config::from_toml(&DEFAULT_CONFIG.replace("seed = 1 ", "fold = { at = 0.5, gap = 1 }\nseed = 1 ")).is_err()
+            Config::from_toml(&DEFAULT_CONFIG.replacen("seed = 1 ", "fold = { at = 0.5, gap = 1 }\nseed = 1 ", 1)).is_err()
         );
     }
 }
