@@ -152,12 +152,14 @@ mod tests {
             ("fold = { at = 0.5, separation = -1.0 }", "sheet.fold.separation"),
             ("fold = { at = 0.5, loop_radius = 1e-6 }", "sheet.fold.loop_radius"),
         ] {
-            let cfg = Config::from_toml(&DEFAULT_CONFIG.replacen("seed = 1 ", &format!("{bad}\nseed = 1 "), 1)).unwrap();
+            let cfg =
+                Config::from_toml(&DEFAULT_CONFIG.replacen("seed = 1 ", &format!("{bad}\nseed = 1 "), 1)).unwrap();
             let e = cfg.derive().unwrap_err().to_string();
             assert!(e.contains(key), "{e}");
         }
         assert!(
-            Config::from_toml(&DEFAULT_CONFIG.replacen("seed = 1 ", "fold = { at = 0.5, gap = 1 }\nseed = 1 ", 1)).is_err()
+            Config::from_toml(&DEFAULT_CONFIG.replacen("seed = 1 ", "fold = { at = 0.5, gap = 1 }\nseed = 1 ", 1))
+                .is_err()
         );
     }
 }
