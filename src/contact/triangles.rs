@@ -611,9 +611,9 @@ impl TriangleContacts {
         e
     }
 
-    /// Evaluate all pairs; `f` receives forces if given. With `update`, the
+    /// Evaluate all pairs, adding their forces into `f`. With `update`, the
     /// friction anchors advance (stick/slip) and the slip is booked.
-    fn evaluate(&mut self, x: &[DVec3], f: Option<&mut [DVec3]>, update: bool) -> f64 {
+    fn evaluate(&mut self, x: &[DVec3], f: &mut [DVec3], update: bool) -> f64 {
         let t0 = Instant::now();
         let prm = self.params;
         let nf = self.faces.len();
@@ -781,16 +781,13 @@ impl TriangleContacts {
             });
         }
         let (mut e, mut e_spring, mut adh, mut cnt) = (0.0, 0.0, 0.0, 0);
-        let mut f = f;
         for o in &outs[..ncf + nce] {
             e += o.energy;
             e_spring += o.spring_energy;
             adh += o.adhesion;
             cnt += o.contacts;
-            if let Some(f) = f.as_deref_mut() {
-                for &(i, fi) in o.entries.iter().chain(&o.springs) {
-                    f[i as usize] += fi;
-                }
+            for &(i, fi) in o.entries.iter().chain(&o.springs) {
+                f[i as usize] += fi;
             }
         }
         if friction && update {
@@ -835,45 +832,34 @@ impl TriangleContacts {
         e
     }
 
-    /// Per-node energies: each pair's energy split equally over its nodes.
-    fn node_shares(&self, x: &[DVec3], out: &mut [f64]) {
+    /// Cold path (no state updates): call `visit(nodes, shares, e)` with the
+    /// energy of every interacting pair (friction springs included), its
+    /// nodes and their shares of it: half to the node and a sixth to each
+    /// corner of a point–triangle pair, a quarter to each node of an
+    /// edge–edge pair.
+    fn for_each_pair_energy(&self, x: &[DVec3], mut visit: impl FnMut([u32; 4], [f64; 4], f64)) {
+        const FACE: [f64; 4] = [0.5, 1.0 / 6.0, 1.0 / 6.0, 1.0 / 6.0];
+        const EDGE: [f64; 4] = [0.25; 4];
         let prm = &self.params;
         for (k, &[p, t]) in self.faces.iter().enumerate() {
             let tri = self.triangles[t as usize];
-            let corners = tri.map(|i| x[i as usize]);
-            if let Some(ev) = face_pair(
-                x[p as usize],
-                corners[0],
-                corners[1],
-                corners[2],
-                self.area[p as usize],
-                prm,
-            ) {
+            let c = tri.map(|i| x[i as usize]);
+            let ap = self.area[p as usize];
+            if let Some(ev) = face_pair(x[p as usize], c[0], c[1], c[2], ap, prm) {
                 let mut e = ev.energy;
-                if prm.friction > 0.0 && ev.normal > 0.0 && k < self.anchors.len() && !self.anchors[k].bary[0].is_nan()
-                {
-                    e += friction_spring(
-                        &ev,
-                        self.anchors[k].bary,
-                        0.5 * self.area[p as usize] * prm.pressure_modulus,
-                    )
-                    .0;
+                let anchored = k < self.anchors.len() && !self.anchors[k].bary[0].is_nan();
+                if prm.friction > 0.0 && ev.normal > 0.0 && anchored {
+                    e += friction_spring(&ev, self.anchors[k].bary, 0.5 * ap * prm.pressure_modulus).0;
                 }
-                out[p as usize] += 0.5 * e;
-                for &c in &tri {
-                    out[c as usize] += e / 6.0;
-                }
+                visit([p, tri[0], tri[1], tri[2]], FACE, e);
             }
         }
         for &[e, g] in &self.edge_pairs {
-            let ed = self.edges[e as usize];
-            let gd = self.edges[g as usize];
+            let (ed, gd) = (self.edges[e as usize], self.edges[g as usize]);
             let [p1, q1] = ed.map(|k| x[k as usize]);
             let [p2, q2] = gd.map(|k| x[k as usize]);
             let en = edge_edge_repulsion(p1, q1, p2, q2, prm.edge_range(), prm.edge_stiffness).0;
-            for &i in ed.iter().chain(&gd) {
-                out[i as usize] += 0.25 * en;
-            }
+            visit([ed[0], ed[1], gd[0], gd[1]], EDGE, en);
         }
     }
 
@@ -895,44 +881,19 @@ impl ForceTerm for TriangleContacts {
         if !self.built {
             self.rebuild(x);
         }
-        self.evaluate(x, Some(f), true)
+        self.evaluate(x, f, true)
     }
     fn energy(&self, x: &[DVec3]) -> f64 {
-        // Cold path: a clone-free evaluation without state updates.
-        let prm = &self.params;
         let mut e = 0.0;
-        for (k, &[p, t]) in self.faces.iter().enumerate() {
-            let tri = self.triangles[t as usize];
-            let corners = tri.map(|i| x[i as usize]);
-            if let Some(ev) = face_pair(
-                x[p as usize],
-                corners[0],
-                corners[1],
-                corners[2],
-                self.area[p as usize],
-                prm,
-            ) {
-                e += ev.energy;
-                if prm.friction > 0.0 && ev.normal > 0.0 && k < self.anchors.len() && !self.anchors[k].bary[0].is_nan()
-                {
-                    e += friction_spring(
-                        &ev,
-                        self.anchors[k].bary,
-                        0.5 * self.area[p as usize] * prm.pressure_modulus,
-                    )
-                    .0;
-                }
-            }
-        }
-        for &[a, b] in &self.edge_pairs {
-            let [p1, q1] = self.edges[a as usize].map(|k| x[k as usize]);
-            let [p2, q2] = self.edges[b as usize].map(|k| x[k as usize]);
-            e += edge_edge_repulsion(p1, q1, p2, q2, prm.edge_range(), prm.edge_stiffness).0;
-        }
+        self.for_each_pair_energy(x, |_, _, en| e += en);
         e
     }
     fn node_energies(&self, x: &[DVec3], out: &mut [f64]) {
-        self.node_shares(x, out);
+        self.for_each_pair_energy(x, |nodes, shares, e| {
+            for (&i, w) in nodes.iter().zip(shares) {
+                out[i as usize] += w * e;
+            }
+        });
     }
 }
 
