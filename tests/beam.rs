@@ -4,11 +4,11 @@
 //! a stop/resume, and the energies are compared with the Seung model.
 
 use crumple::config::Config;
-use crumple::run::{RunOptions, run};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 mod common;
 use common::bin;
+use common::run_with_threads;
 
 fn tmpdir(name: &str) -> PathBuf {
     common::tmp("beam", name)
@@ -42,24 +42,6 @@ snapshot_interval = 1000
 checkpoint_interval = 700
 "#
     )
-}
-
-fn run_with_threads(cfg: &Config, threads: usize, dir: &Path) -> crumple::run::Summary {
-    let d = cfg.derive().unwrap();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    pool.install(|| {
-        run(
-            cfg,
-            &d,
-            dir,
-            &RunOptions {
-                quiet: true,
-                overwrite: true,
-                stop_at_step: None,
-            },
-        )
-    })
-    .unwrap()
 }
 
 fn check(model: &str, tag: &str, plastic: bool) {

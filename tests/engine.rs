@@ -2,10 +2,10 @@
 //! crumpling run, and results are bit-identical for any thread count.
 
 use crumple::config::Config;
-use crumple::run::{RunOptions, run};
 use std::path::PathBuf;
 
 mod common;
+use common::run_with_threads;
 
 fn tmpdir(name: &str) -> PathBuf {
     common::tmp("engine", name)
@@ -36,24 +36,6 @@ damping = 1e5
 snapshot_interval = 2000
 "#;
     Config::from_toml(&text.replace("CONTACTS", contacts)).unwrap()
-}
-
-fn run_with_threads(cfg: &Config, threads: usize, dir: &std::path::Path) -> crumple::run::Summary {
-    let d = cfg.derive().unwrap();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    pool.install(|| {
-        run(
-            cfg,
-            &d,
-            dir,
-            &RunOptions {
-                quiet: true,
-                overwrite: true,
-                stop_at_step: None,
-            },
-        )
-    })
-    .unwrap()
 }
 
 #[test]

@@ -69,3 +69,35 @@ pub trait ContactModel: ForceTerm {
         }
     }
 }
+
+/// Test fixture shared by the contact models: a 1 × 0.5 sheet (a = 0.1)
+/// whose x > 0 half is folded back over the other at height `z`, with small
+/// keyed noise. Returns the topology, the flat reference and the positions.
+#[cfg(test)]
+pub(crate) fn folded_test_sheet(z: f64) -> (crate::topology::Topology, Vec<DVec3>, Vec<DVec3>) {
+    use crate::lattice::{Shape, generate, keyed_uniform};
+    let m = generate(
+        Shape::Rectangle {
+            width: 1.0,
+            height: 0.5,
+        },
+        0.1,
+        0.0,
+    );
+    let topo = crate::topology::Topology::build(m.node_count(), &m.triangles).unwrap();
+    let x = m
+        .reference
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let i = i as u64;
+            let q = if p.x > 0.0 {
+                DVec3::new(-p.x + 0.03, p.y + 0.02, z)
+            } else {
+                *p
+            };
+            q + 0.01 * DVec3::new(keyed_uniform(3, 0, i), keyed_uniform(3, 1, i), keyed_uniform(3, 2, i))
+        })
+        .collect();
+    (topo, m.reference, x)
+}

@@ -264,33 +264,11 @@ impl ContactModel for NodeSpheres {
 mod tests {
     use super::*;
     use crate::forces::fd;
-    use crate::lattice::{Shape, generate, keyed_uniform};
+    use crate::lattice::keyed_uniform;
 
     /// A sheet folded over itself so that many non-bonded nodes overlap.
     fn folded() -> (Topology, Vec<DVec3>) {
-        let m = generate(
-            Shape::Rectangle {
-                width: 1.0,
-                height: 0.5,
-            },
-            0.1,
-            0.0,
-        );
-        let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
-        let x: Vec<DVec3> = m
-            .reference
-            .iter()
-            .enumerate()
-            .map(|(i, p)| {
-                let i = i as u64;
-                let q = if p.x > 0.0 {
-                    DVec3::new(-p.x + 0.03, p.y + 0.02, 0.07)
-                } else {
-                    *p
-                };
-                q + 0.01 * DVec3::new(keyed_uniform(3, 0, i), keyed_uniform(3, 1, i), keyed_uniform(3, 2, i))
-            })
-            .collect();
+        let (topo, _, x) = crate::contact::folded_test_sheet(0.07);
         (topo, x)
     }
 

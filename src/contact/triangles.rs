@@ -1140,30 +1140,7 @@ mod tests {
 
     /// A sheet folded over itself (two layers about 0.8 h apart).
     fn folded(h: f64) -> (Topology, Vec<DVec3>, Vec<DVec3>) {
-        let m = generate(
-            Shape::Rectangle {
-                width: 1.0,
-                height: 0.5,
-            },
-            0.1,
-            0.0,
-        );
-        let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
-        let x: Vec<DVec3> = m
-            .reference
-            .iter()
-            .enumerate()
-            .map(|(i, p)| {
-                let i = i as u64;
-                let q = if p.x > 0.0 {
-                    DVec3::new(-p.x + 0.03, p.y + 0.02, 0.8 * h)
-                } else {
-                    *p
-                };
-                q + 0.01 * DVec3::new(keyed_uniform(3, 0, i), keyed_uniform(3, 1, i), keyed_uniform(3, 2, i))
-            })
-            .collect();
-        (topo, m.reference, x)
+        crate::contact::folded_test_sheet(0.8 * h)
     }
 
     #[test]

@@ -38,3 +38,22 @@ pub fn assert_same_outputs(a: &Path, b: &Path) -> usize {
     }
     n
 }
+
+/// Run `cfg` quietly into `dir` (overwriting) on a pool of `threads` threads.
+pub fn run_with_threads(cfg: &crumple::config::Config, threads: usize, dir: &Path) -> crumple::run::Summary {
+    let d = cfg.derive().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        crumple::run::run(
+            cfg,
+            &d,
+            dir,
+            &crumple::run::RunOptions {
+                quiet: true,
+                overwrite: true,
+                stop_at_step: None,
+            },
+        )
+    })
+    .unwrap()
+}
