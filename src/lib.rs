@@ -38,6 +38,7 @@ pub mod sim;
 pub mod sweep;
 pub mod theory;
 pub mod thermostat;
+pub mod tools;
 pub mod topology;
 
 /// Version string recorded in every run folder.

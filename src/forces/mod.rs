@@ -4,6 +4,7 @@
 
 pub mod beam;
 pub mod hinges;
+pub mod rest_hinges;
 pub mod seung;
 pub mod springs;
 
