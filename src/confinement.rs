@@ -43,6 +43,13 @@ pub trait Confinement: ForceTerm {
     fn save_state(&self) -> Vec<f64>;
     /// Restore the protocol state; the next force evaluation books no work.
     fn restore_state(&mut self, s: &[f64]) -> Result<(), String>;
+    /// The rigid tools and clamps, if this confinement is made of them.
+    fn as_tools(&self) -> Option<&crate::tools::Tools> {
+        None
+    }
+    fn as_tools_mut(&mut self) -> Option<&mut crate::tools::Tools> {
+        None
+    }
 }
 
 /// A spherical shell of radius R(t) = R0 − v t (never below `r_min`)

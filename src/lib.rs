@@ -33,6 +33,7 @@ pub mod par;
 pub mod plot;
 pub mod rod;
 pub mod run;
+pub mod scenario;
 pub mod setup;
 pub mod sim;
 pub mod sweep;

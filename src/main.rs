@@ -138,6 +138,12 @@ enum Cmd {
         #[command(subcommand)]
         case: RodCmd,
     },
+    /// 3D confinement experiments with rigid tools and clamps: single
+    /// ridge, d-cone, box and can between plates (see README, Scenarios).
+    Scenario {
+        #[command(subcommand)]
+        case: ScenarioCmd,
+    },
     /// Measure node-steps per second (see README, Performance).
     Bench {
         /// Sheet sizes in nodes (about), comma separated.
@@ -159,7 +165,144 @@ enum Cmd {
 }
 
 #[derive(Subcommand)]
+enum ScenarioCmd {
+    /// Single ridge (thesis §4.1): energy vs X/h, B/S, energy focusing; quasi-static and/or dynamic.
+    Ridge {
+        /// Ridge lengths X/h, comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "25,50,100,200", allow_negative_numbers = true)]
+        ratios: Vec<f64>,
+        /// Lattice constants along X.
+        #[arg(long, default_value_t = 40)]
+        nodes: usize,
+        /// Bend angle φ (rad).
+        #[arg(long, default_value_t = std::f64::consts::FRAC_PI_2, allow_negative_numbers = true)]
+        phi: f64,
+        /// quasistatic | dynamic | both
+        #[arg(long, default_value = "quasistatic")]
+        loading: String,
+        /// Quasi-static increments of the bend angle.
+        #[arg(long, default_value_t = 8)]
+        increments: usize,
+        /// Relaxation force tolerance in units of K/a.
+        #[arg(long, default_value_t = 1e-5, allow_negative_numbers = true)]
+        tolerance: f64,
+        /// Dynamic loading: ramp time in bending times τ = X²/√(κ/ρh).
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        ramp: f64,
+        /// Dynamic loading: damping rate in units of 1/τ.
+        #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
+        damping: f64,
+        /// Held node columns at each side: 1 = hinged sides, 2 = clamped sides.
+        #[arg(long, default_value_t = 2)]
+        clamp_columns: usize,
+        /// Output folder (none: print only).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        /// Replace the files of a non-empty output folder.
+        #[arg(long)]
+        overwrite: bool,
+    },
+    /// D-cone (seed 001 §4): sheet on a rim pushed at its centre; force, free region 2s_c, folds.
+    Dcone {
+        /// Sheet radius over thickness Rp/h.
+        #[arg(long, default_value_t = 200.0, allow_negative_numbers = true)]
+        rp_over_h: f64,
+        /// Rim radius over sheet radius R/Rp.
+        #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+        rim: f64,
+        /// Lattice constants along the sheet radius.
+        #[arg(long, default_value_t = 40)]
+        nodes: usize,
+        /// Push depths ε = d/R (increasing), comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "0.02,0.04,0.06,0.08,0.1", allow_negative_numbers = true)]
+        eps: Vec<f64>,
+        /// Push point offset from the centre along +x, in units of R.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        offset: f64,
+        /// Relaxation force tolerance in units of K/a.
+        #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
+        tolerance: f64,
+        /// Angular bins of the rim contact.
+        #[arg(long, default_value_t = 72)]
+        bins: usize,
+        /// Output folder (none: print only).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        /// Replace the files of a non-empty output folder.
+        #[arg(long)]
+        overwrite: bool,
+    },
+    /// Closed can between plates (thesis appendix A): F/(Yh²) vs ε, peak vs 3.85 (classical).
+    Can {
+        /// R/h (default 40).
+        #[arg(long, allow_negative_numbers = true)]
+        size: Option<f64>,
+        /// Height over R (default 2).
+        #[arg(long, allow_negative_numbers = true)]
+        aspect: Option<f64>,
+        /// Lattice constant a/h (at least 1 with contacts).
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        a_over_h: f64,
+        /// Plate speed in sound speeds √(Y/ρ).
+        #[arg(long, default_value_t = 2e-3, allow_negative_numbers = true)]
+        speed: f64,
+        /// Final relative compression ε.
+        #[arg(long, allow_negative_numbers = true)]
+        strain: Option<f64>,
+        /// Switch self-contact off.
+        #[arg(long)]
+        no_contacts: bool,
+        /// Rows of the force curve.
+        #[arg(long, default_value_t = 400)]
+        samples: usize,
+        /// Random perturbation of the nodes, in units of a.
+        #[arg(long, default_value_t = 1e-3, allow_negative_numbers = true)]
+        imperfection: f64,
+        /// Output folder (none: print only).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        /// Replace the files of a non-empty output folder.
+        #[arg(long)]
+        overwrite: bool,
+    },
+    /// Closed box between plates (thesis appendix A): F/(Yh²) vs ε, peak vs 1.7 (fig. 6.2).
+    Box {
+        /// Side L/h (default 50).
+        #[arg(long, allow_negative_numbers = true)]
+        size: Option<f64>,
+        /// Height over L (default 1).
+        #[arg(long, allow_negative_numbers = true)]
+        aspect: Option<f64>,
+        /// Lattice constant a/h (at least 1 with contacts).
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        a_over_h: f64,
+        /// Plate speed in sound speeds √(Y/ρ).
+        #[arg(long, default_value_t = 2e-3, allow_negative_numbers = true)]
+        speed: f64,
+        /// Final relative compression ε.
+        #[arg(long, allow_negative_numbers = true)]
+        strain: Option<f64>,
+        /// Switch self-contact off.
+        #[arg(long)]
+        no_contacts: bool,
+        /// Rows of the force curve.
+        #[arg(long, default_value_t = 400)]
+        samples: usize,
+        /// Random perturbation of the nodes, in units of a.
+        #[arg(long, default_value_t = 1e-3, allow_negative_numbers = true)]
+        imperfection: f64,
+        /// Output folder (none: print only).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        /// Replace the files of a non-empty output folder.
+        #[arg(long)]
+        overwrite: bool,
+    },
+}
+
+#[derive(Subcommand)]
 enum RodCmd {
+
     /// Clamped–clamped Euler buckling load vs 4π²BW/L0² at several resolutions.
     Euler {
         /// Segment counts, comma separated.
@@ -254,6 +397,120 @@ enum RodCmd {
         #[arg(short, long)]
         out: Option<PathBuf>,
     },
+}
+
+fn scenario(case: ScenarioCmd) -> ExitCode {
+    use crumple::scenario::{self as sc, ScenarioError};
+    let is_can = matches!(case, ScenarioCmd::Can { .. });
+    let result = match case {
+        ScenarioCmd::Dcone {
+            rp_over_h,
+            rim,
+            nodes,
+            eps,
+            offset,
+            tolerance,
+            bins,
+            out,
+            overwrite,
+        } => sc::dcone::command(
+            &sc::dcone::DconeOptions {
+                rp_over_h,
+                rim,
+                nodes,
+                eps,
+                offset,
+                tolerance,
+                bins,
+            },
+            out.as_deref(),
+            overwrite,
+        ),
+        ScenarioCmd::Can {
+            size,
+            aspect,
+            a_over_h,
+            speed,
+            strain,
+            no_contacts,
+            samples,
+            imperfection,
+            out,
+            overwrite,
+        }
+        | ScenarioCmd::Box {
+            size,
+            aspect,
+            a_over_h,
+            speed,
+            strain,
+            no_contacts,
+            samples,
+            imperfection,
+            out,
+            overwrite,
+        } => {
+            let d = if is_can { sc::shells::ShellOptions::can() } else { sc::shells::ShellOptions::cube() };
+            let o = sc::shells::ShellOptions {
+                size: size.unwrap_or(d.size),
+                aspect: aspect.unwrap_or(d.aspect),
+                a_over_h,
+                speed,
+                strain: strain.unwrap_or(d.strain),
+                contacts: !no_contacts,
+                samples,
+                imperfection,
+                ..d
+            };
+            sc::shells::command(&o, out.as_deref(), overwrite)
+        }
+
+        ScenarioCmd::Ridge {
+            ratios,
+            nodes,
+            phi,
+            loading,
+            increments,
+            tolerance,
+            ramp,
+            damping,
+            clamp_columns,
+            out,
+            overwrite,
+        } => sc::ridge::command(
+            &sc::ridge::RidgeOptions {
+                ratios,
+                nodes,
+                phi,
+                loading,
+                increments,
+                tolerance,
+                ramp,
+                damping,
+                clamp_columns,
+            },
+            out.as_deref(),
+            overwrite,
+        ),
+    };
+    match result {
+        Ok(text) => {
+            print!("{text}");
+            ExitCode::SUCCESS
+        }
+        Err(e @ ScenarioError::Input(_)) => {
+            eprintln!("error: {e}");
+            ExitCode::from(EXIT_INPUT)
+        }
+        Err(e @ ScenarioError::Failed(_)) => {
+            eprintln!("error: {e}");
+            ExitCode::from(3)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
 }
 
 fn rod(case: RodCmd) -> ExitCode {
@@ -495,6 +752,7 @@ fn dispatch(cmd: Cmd) -> ExitCode {
             report(crumple::run::resume(&dir, &opts), &dir, quiet)
         }
         Cmd::Rod { case } => rod(case),
+        Cmd::Scenario { case } => scenario(case),
         Cmd::Bench {
             nodes,
             thread_counts,

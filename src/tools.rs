@@ -397,6 +397,12 @@ impl Confinement for Tools {
     fn save_state(&self) -> Vec<f64> {
         vec![self.time]
     }
+    fn as_tools(&self) -> Option<&Tools> {
+        Some(self)
+    }
+    fn as_tools_mut(&mut self) -> Option<&mut Tools> {
+        Some(self)
+    }
     fn restore_state(&mut self, s: &[f64]) -> Result<(), String> {
         let [t] = s
             .try_into()

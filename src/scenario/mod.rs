@@ -1,0 +1,393 @@
+//! 3D confinement experiments built from rigid tools and clamps
+//! ([`crate::tools`]): the single ridge (thesis §4.1), the d-cone pushed
+//! into a cylindrical frame (seed 001 §4), and boxes and cans compressed
+//! between plates (thesis appendix A). Each scenario has small defaults, a
+//! comparison with its theory, and writes CSV/JSON into an output folder.
+//!
+//! Two loading protocols share one force evaluation ([`Simulation`]):
+//! * dynamic: the tools move at a finite rate and the damped equations of
+//!   motion are integrated ([`Simulation::step`]);
+//! * quasi-static ([`quasi_static`]): the protocol time is advanced in
+//!   increments and the sheet is relaxed to mechanical equilibrium after
+//!   each one by FIRE ([`crate::minimize::fire`]) until the largest force
+//!   is below a tolerance, so there is no inertial error.
+
+pub mod dcone;
+pub mod ridge;
+pub mod shells;
+
+use crate::confinement::Confinement;
+use crate::forces::ForceTerm;
+use crate::forces::rest_hinges::RestHinges;
+use crate::forces::seung::SeungSheet;
+use crate::forces::springs::Springs;
+use crate::minimize::{Fire, FireResult, fire};
+use crate::sim::Simulation;
+use crate::tools::Tools;
+use crate::topology::Topology;
+use glam::DVec3;
+use std::path::{Path, PathBuf};
+
+/// Errors of the scenario commands.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// Bad option values (exit status 2).
+    #[error("{0}")]
+    Input(String),
+    /// The run stopped: not resolved, or did not converge (exit status 3).
+    #[error("{0}")]
+    Failed(String),
+    #[error("cannot write {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+pub(crate) fn input<T>(msg: impl Into<String>) -> Result<T, ScenarioError> {
+    Err(ScenarioError::Input(msg.into()))
+}
+
+/// Check that `v` is positive and finite, naming the option otherwise.
+pub(crate) fn positive(name: &str, v: f64) -> Result<f64, ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        input(format!("--{name} = {v}: must be positive and finite"))
+    }
+}
+
+/// An output folder (created empty; a non-empty one is refused unless
+/// `overwrite`), with the list of files written.
+pub struct Sink {
+    dir: Option<PathBuf>,
+    pub written: Vec<PathBuf>,
+}
+
+impl Sink {
+    pub fn new(dir: Option<&Path>, overwrite: bool) -> Result<Self, ScenarioError> {
+        if let Some(d) = dir {
+            if !overwrite && d.read_dir().map(|mut r| r.next().is_some()).unwrap_or(false) {
+                return input(format!(
+                    "output folder {} is not empty (use --overwrite to replace its files)",
+                    d.display()
+                ));
+            }
+            std::fs::create_dir_all(d)
+                .or_else(|e| input(format!("cannot create output folder {}: {e}", d.display())))?;
+        }
+        Ok(Sink {
+            dir: dir.map(Path::to_path_buf),
+            written: Vec::new(),
+        })
+    }
+
+    pub fn write(&mut self, name: &str, bytes: &[u8]) -> Result<(), ScenarioError> {
+        let Some(d) = &self.dir else { return Ok(()) };
+        let path = d.join(name);
+        crate::output::write_atomic(&path, bytes).map_err(|source| ScenarioError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        self.written.push(path);
+        Ok(())
+    }
+
+    pub fn footer(&self) -> String {
+        match &self.dir {
+            None => "(no --out given: nothing written)\n".into(),
+            Some(d) => {
+                let names: Vec<String> = self
+                    .written
+                    .iter()
+                    .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+                    .collect();
+                format!("wrote {} into {}\n", names.join(", "), d.display())
+            }
+        }
+    }
+}
+
+/// An isotropic elastic material and its Seung-lattice constants at
+/// lattice constant a (ν = 1/3): k = √3 Y h/2, κ = Y h³/(12(1 − ν²)),
+/// K = 2κ/√3, node mass ρ h (√3/2) a².
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct Lattice {
+    pub youngs_modulus: f64,
+    pub thickness: f64,
+    pub density: f64,
+    pub lattice_constant: f64,
+    pub spring_constant: f64,
+    pub hinge_constant: f64,
+    pub bending_modulus: f64,
+    pub node_mass: f64,
+}
+
+impl Lattice {
+    pub fn new(y: f64, h: f64, rho: f64, a: f64) -> Self {
+        let kappa = y * h.powi(3) / (12.0 * (1.0 - 1.0 / 9.0));
+        Lattice {
+            youngs_modulus: y,
+            thickness: h,
+            density: rho,
+            lattice_constant: a,
+            spring_constant: 3f64.sqrt() / 2.0 * y * h,
+            hinge_constant: 2.0 * kappa / 3f64.sqrt(),
+            bending_modulus: kappa,
+            node_mass: rho * h * 3f64.sqrt() / 2.0 * a * a,
+        }
+    }
+
+    /// Stability limit 2/ω_max with `extra` stiffness per node (N/m) from
+    /// tools, clamps and contacts (the bound of [`crate::config`]).
+    pub fn stable_time_step(&self, extra: f64) -> f64 {
+        let (k, kh, a) = (self.spring_constant, self.hinge_constant, self.lattice_constant);
+        2.0 / ((6.0 * k + 64.0 * kh / (a * a) + extra) / self.node_mass).sqrt()
+    }
+
+    /// Sound speed √(Y/ρ) (m/s).
+    pub fn sound_speed(&self) -> f64 {
+        (self.youngs_modulus / self.density).sqrt()
+    }
+}
+
+/// The elastic terms of a Seung sheet with rest shape `x0`: the fused
+/// kernel when the rest shape is flat, otherwise springs with the rest
+/// lengths and hinges with the rest dihedral angles of `x0`.
+pub fn elastic_terms(topo: &Topology, x0: &[DVec3], lat: &Lattice) -> Vec<Box<dyn ForceTerm>> {
+    let (k, kh) = (lat.spring_constant, lat.hinge_constant);
+    let hinges = RestHinges::new(topo, x0, kh);
+    if hinges.max_rest_angle() < 1e-12 {
+        vec![Box::new(SeungSheet::new(topo, x0, k, kh))]
+    } else {
+        vec![Box::new(Springs::new(topo, x0, k)), Box::new(hinges)]
+    }
+}
+
+/// A simulation of a Seung sheet (rest shape `x0`, start `x`) acted on by
+/// `tools`, with an optional contact model and the time step `dt`.
+pub fn simulation(
+    topo: Topology,
+    x0: Vec<DVec3>,
+    x: Vec<DVec3>,
+    lat: &Lattice,
+    tools: Tools,
+    contact: Option<Box<dyn crate::contact::ContactModel>>,
+    dt: f64,
+    damping: f64,
+) -> Simulation {
+    let elastic = elastic_terms(&topo, &x0, lat);
+    Simulation::new(
+        topo,
+        x0,
+        x,
+        lat.node_mass,
+        dt,
+        damping,
+        lat.thickness,
+        elastic,
+        contact,
+        Some(Box::new(tools) as Box<dyn Confinement>),
+    )
+}
+
+/// The tools of a scenario simulation.
+pub fn tools(sim: &Simulation) -> &Tools {
+    sim.confinement.as_ref().and_then(|c| c.as_tools()).expect("a scenario simulation has tools")
+}
+
+/// The tools of a scenario simulation, mutably.
+pub fn tools_mut(sim: &mut Simulation) -> &mut Tools {
+    sim.confinement
+        .as_mut()
+        .and_then(|c| c.as_tools_mut())
+        .expect("a scenario simulation has tools")
+}
+
+/// Relax the sheet at the current protocol time to mechanical equilibrium
+/// by FIRE: stop when the largest force component is below `f_tol` (N).
+/// Velocities are zeroed; returns the FIRE result (iterations = force
+/// evaluations).
+pub fn relax(sim: &mut Simulation, f_tol: f64, max_iter: usize) -> FireResult {
+    let m = sim.mass;
+    let mut x = sim.x.clone();
+    let mask = vec![DVec3::ONE; x.len()];
+    // FIRE runs in units of unit mass: pass accelerations; its time step
+    // starts at the MD step and may grow to the stability limit's 0.9.
+    let p = Fire {
+        dt: sim.dt,
+        dt_max: 1.8 * sim.dt,
+        f_tol: f_tol / m,
+        max_iter,
+    };
+    let r = fire(&mut x, &mask, p, |xs, f| {
+        sim.x.copy_from_slice(xs);
+        sim.compute_forces();
+        for (fi, si) in f.iter_mut().zip(&sim.f) {
+            *fi = *si / m;
+        }
+        sim.energies.potential()
+    });
+    sim.x = x;
+    sim.v.iter_mut().for_each(|v| *v = DVec3::ZERO);
+    sim.compute_forces();
+    FireResult {
+        max_force: r.max_force * m,
+        ..r
+    }
+}
+
+/// One equilibrium state of a quasi-static protocol.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct QsState {
+    pub time: f64,
+    pub stretching: f64,
+    pub bending: f64,
+    pub wall: f64,
+    pub iterations: usize,
+    pub max_force: f64,
+    pub converged: bool,
+}
+
+/// Quasi-static loading: set the protocol time to each of `times` in turn
+/// and relax; `observe` sees the relaxed simulation after each increment.
+pub fn quasi_static(
+    sim: &mut Simulation,
+    times: &[f64],
+    f_tol: f64,
+    max_iter: usize,
+    mut observe: impl FnMut(&Simulation, &QsState),
+) -> Result<Vec<QsState>, ScenarioError> {
+    let mut out = Vec::with_capacity(times.len());
+    for &t in times {
+        tools_mut(sim).set_time(t);
+        sim.time = t;
+        let r = relax(sim, f_tol, max_iter);
+        if !r.energy.is_finite() {
+            return Err(ScenarioError::Failed(format!(
+                "quasi-static step at t = {t:e} s: the energy is not finite"
+            )));
+        }
+        let e = sim.energies;
+        let s = QsState {
+            time: t,
+            stretching: e.stretching,
+            bending: e.bending,
+            wall: e.wall,
+            iterations: r.iterations,
+            max_force: r.max_force,
+            converged: r.converged,
+        };
+        observe(sim, &s);
+        out.push(s);
+    }
+    Ok(out)
+}
+
+/// Energy of the elastic elements whose nodes are all in `held` (they are
+/// carried rigidly by clamps, so their energy is a constant of the set-up,
+/// not a response of the sheet).
+pub fn held_element_energy(topo: &Topology, x0: &[DVec3], x: &[DVec3], held: &[bool], lat: &Lattice) -> f64 {
+    let tris: Vec<[u32; 3]> = topo
+        .triangles
+        .iter()
+        .copied()
+        .filter(|t| t.iter().all(|&i| held[i as usize]))
+        .collect();
+    if tris.is_empty() {
+        return 0.0;
+    }
+    let sub = Topology::build(x.len(), &tris).expect("a subset of a valid mesh");
+    // Edges of held triangles with both nodes held; an edge of the full
+    // mesh between two held nodes that belongs to no held triangle is not
+    // counted (it deforms with the free sheet).
+    Springs::new(&sub, x0, lat.spring_constant).energy(x) + RestHinges::new(&sub, x0, lat.hinge_constant).energy(x)
+}
+
+/// Plain CSV: header and rows.
+pub fn csv(header: &[&str], rows: &[Vec<f64>]) -> String {
+    let mut s = header.join(",");
+    s.push('\n');
+    for r in rows {
+        let line: Vec<String> = r.iter().map(|v| crate::output::fmt_f64(*v)).collect();
+        s.push_str(&line.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// Least-squares slope and intercept of y against x.
+pub fn fit_line(x: &[f64], y: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+    let slope = sxy / sxx;
+    (slope, my - slope * mx)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::forces::fd;
+    use crate::lattice::keyed_uniform;
+    use crate::mesh::shells::{closed_box, closed_can};
+
+    fn shell_topology(m: &crate::mesh::Mesh) -> (Topology, Vec<DVec3>) {
+        let x0: Vec<DVec3> = m.positions.iter().map(|p| DVec3::from_array(*p)).collect();
+        (Topology::build(x0.len(), &m.triangles).unwrap(), x0)
+    }
+
+    #[test]
+    fn generated_box_and_can_are_force_free_in_their_rest_shape_and_forces_are_gradients() {
+        let h = 0.01;
+        let lat = Lattice::new(1e9, h, 1000.0, 0.02);
+        for mesh in [
+            closed_box([0.2, 0.16, 0.12], 0.02).unwrap().mesh,
+            closed_can(0.1, 0.15, 0.02).unwrap().mesh,
+        ] {
+            let (topo, x0) = shell_topology(&mesh);
+            let mut terms = elastic_terms(&topo, &x0, &lat);
+            assert_eq!(terms.len(), 2, "a curved rest shape uses springs + rest hinges");
+            let mut f = vec![DVec3::ZERO; x0.len()];
+            let e: f64 = terms.iter_mut().map(|t| t.add_forces(&x0, &mut f)).sum();
+            // Reference: the force of a 1 %-of-a random displacement.
+            let mut x = x0.clone();
+            for (i, p) in x.iter_mut().enumerate() {
+                let i = i as u64;
+                *p += DVec3::new(keyed_uniform(1, 0, i), keyed_uniform(1, 1, i), keyed_uniform(1, 2, i)) * 2e-4;
+            }
+            let mut fr = vec![DVec3::ZERO; x0.len()];
+            terms.iter_mut().for_each(|t| {
+                t.add_forces(&x, &mut fr);
+            });
+            let fmax = f.iter().map(|v| v.length()).fold(0.0, f64::max);
+            let fref = fr.iter().map(|v| v.length()).fold(0.0, f64::max);
+            assert!(e.abs() < 1e-15 && fmax < 1e-9 * fref, "E = {e}, |F| = {fmax} vs {fref}");
+            let nodes: Vec<usize> = (0..x.len()).step_by(7).collect();
+            for t in terms.iter_mut() {
+                let err = fd::max_rel_error(t.as_mut(), &x, &nodes, 1e-8);
+                assert!(err < 1e-5, "{}: relative error {err}", t.name());
+            }
+        }
+    }
+
+    #[test]
+    fn a_flat_sheet_uses_the_fused_kernel_and_relax_finds_the_flat_state() {
+        let m = crate::lattice::generate(crate::lattice::Shape::Hexagon { diagonal: 1.0 }, 0.1, 0.0);
+        let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
+        let lat = Lattice::new(1e9, 0.05, 1000.0, 0.1);
+        assert_eq!(elastic_terms(&topo, &m.reference, &lat).len(), 1);
+        let mut x = m.reference.clone();
+        crate::lattice::perturb_heights(&mut x, 0.01, 3);
+        let tools = Tools::new(vec![], vec![], 0.05, x.len());
+        let dt = 0.5 * lat.stable_time_step(0.0);
+        let mut sim = simulation(topo, m.reference.clone(), x, &lat, tools, None, dt, 0.0);
+        let e0 = sim.energies.potential();
+        let tol = 1e-6 * lat.hinge_constant / lat.lattice_constant;
+        let r = relax(&mut sim, tol, 100_000);
+        assert!(r.converged && r.max_force < tol, "{r:?}");
+        assert!(sim.energies.potential() < 1e-6 * e0, "{} vs {e0}", sim.energies.potential());
+    }
+}

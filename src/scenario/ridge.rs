@@ -1,0 +1,444 @@
+//! The single stretching ridge (thesis §4.1, fig. 4.1–4.2; Lobkovsky 1996).
+//!
+//! A sheet X × 4X/√3 (ridge length X along x) has its two short sides
+//! x = ±X/2 clamped (the nodes within one lattice constant of each side)
+//! and bent about the x axis into a V: the half y > 0 of each side is
+//! rotated by +φ/2 and the half y < 0 by −φ/2, so the sheet is bent by φ
+//! along the line y = 0 between two vertices at the clamped sides. The
+//! sheet between relaxes into a ridge whose energy, for X ≫ h, scales as
+//! E ≈ F κ (X/h)^{1/3} φ^{7/3} with F ≈ 1 (thesis eq. 2.19 and §4.1), with
+//! B/S → 5 and an area fraction φ_A(ε) ∝ ε^{-5/4} above energy density ε.
+//!
+//! The reported energy is the sheet's elastic energy minus that of the
+//! elements carried rigidly by the clamps (a constant of the set-up).
+//! Loading: quasi-static (the bend angle in `increments` steps, FIRE after
+//! each) and/or dynamic (the clamps turn at a constant rate over `ramp`
+//! bending times τ = X²/√(κ/ρh), then hold with damping until the
+//! energy has settled), which gives the inertial error of a finite rate
+//! and the ratio of force evaluations.
+
+use super::{Lattice, ScenarioError, Sink, csv, fit_line, held_element_energy, input, positive};
+use crate::lattice::{self, Shape};
+use crate::tools::{Clamp, Tools};
+use crate::topology::Topology;
+use glam::DVec3;
+use std::fmt::Write as _;
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RidgeOptions {
+    /// Ridge lengths X/h to run.
+    pub ratios: Vec<f64>,
+    /// Lattice constants along X.
+    pub nodes: usize,
+    /// Bend angle φ (rad).
+    pub phi: f64,
+    /// quasistatic | dynamic | both
+    pub loading: String,
+    /// Quasi-static increments of the bend angle.
+    pub increments: usize,
+    /// Force tolerance of the relaxation, in units of K/a.
+    pub tolerance: f64,
+    /// Dynamic: ramp time in bending times τ.
+    pub ramp: f64,
+    /// Dynamic: damping rate in units of 1/τ.
+    pub damping: f64,
+    /// Clamped columns at each side: 1 holds the side's nodes only (a
+    /// hinged side), 2 also holds the slope (a clamped side).
+    pub clamp_columns: usize,
+}
+
+impl Default for RidgeOptions {
+    fn default() -> Self {
+        RidgeOptions {
+            ratios: vec![25.0, 50.0, 100.0, 200.0],
+            nodes: 40,
+            phi: std::f64::consts::FRAC_PI_2,
+            loading: "quasistatic".into(),
+            increments: 8,
+            tolerance: 1e-5,
+            ramp: 1.0,
+            damping: 20.0,
+            clamp_columns: 2,
+        }
+    }
+}
+
+/// The result for one ridge length.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RidgeResult {
+    pub x_over_h: f64,
+    pub nodes: usize,
+    pub loading: String,
+    /// Ridge energy (J), clamped elements excluded.
+    pub energy: f64,
+    /// E / κ.
+    pub energy_over_kappa: f64,
+    pub stretching: f64,
+    pub bending: f64,
+    /// E / (κ (X/h)^{1/3} φ^{7/3}).
+    pub scaled_energy: f64,
+    pub bending_over_stretching: f64,
+    /// Force evaluations used.
+    pub force_evaluations: usize,
+    /// Largest residual force at the end, in units of K/a.
+    pub residual: f64,
+    /// Slope of log φ_A vs log ε over the tail of the energy distribution.
+    pub focusing_slope: f64,
+    /// Sag of the ridge line at mid-ridge, in units of X.
+    pub sag: f64,
+}
+
+/// One ridge: the sheet, its clamps and the simulation.
+pub struct Ridge {
+    pub sim: crate::sim::Simulation,
+    pub lat: Lattice,
+    pub held: Vec<bool>,
+    pub x_len: f64,
+    pub ramp_time: f64,
+    pub bending_time: f64,
+}
+
+/// Build the ridge of length X/h = `ratio` (X = 1 m, Y = 1 GPa, ρ = 1000 kg/m³).
+pub fn build(ratio: f64, o: &RidgeOptions, ramp_time: Option<f64>) -> Ridge {
+    let x_len = 1.0;
+    let h = x_len / ratio;
+    let a = x_len / o.nodes as f64;
+    let lat = Lattice::new(1e9, h, 1000.0, a);
+    let mesh = lattice::generate(
+        Shape::Rectangle {
+            width: x_len,
+            height: 4.0 * x_len / 3f64.sqrt(),
+        },
+        a,
+        0.0,
+    );
+    let topo = Topology::build(mesh.node_count(), &mesh.triangles).expect("lattice mesh");
+    let x0 = mesh.reference.clone();
+    let (lo, hi) = x0.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.x), h.max(p.x)));
+    // Rows alternate between starting at the side and half a lattice
+    // constant in: `clamp_columns` nodes of each row are held.
+    let w = (o.clamp_columns as f64 - 0.49) * a;
+    let held: Vec<bool> = x0.iter().map(|p| p.x <= lo + w || p.x >= hi - w).collect();
+    let kappa_rho = (lat.bending_modulus / (lat.density * h)).sqrt();
+    let tau = x_len * x_len / kappa_rho;
+    let t_ramp = ramp_time.unwrap_or(1.0);
+    let k_clamp = 10.0 * lat.spring_constant;
+    let mk = |name: &str, upper: bool| {
+        let nodes: Vec<u32> = (0..x0.len() as u32)
+            .filter(|&i| held[i as usize] && ((x0[i as usize].y >= 0.0) == upper))
+            .collect();
+        Clamp {
+            name: name.into(),
+            anchors: nodes.iter().map(|&i| x0[i as usize]).collect(),
+            nodes,
+            center: DVec3::ZERO,
+            axis: if upper { DVec3::X } else { DVec3::NEG_X },
+            omega: 0.5 * o.phi / t_ramp,
+            velocity: DVec3::ZERO,
+            stop_time: t_ramp,
+            stiffness: k_clamp,
+        }
+    };
+    let tools = Tools::new(vec![], vec![mk("upper", true), mk("lower", false)], h, x0.len());
+    let mut x = x0.clone();
+    crate::lattice::perturb_heights(&mut x, 1e-3 * a, 1);
+    let dt = 0.5 * lat.stable_time_step(k_clamp);
+    let sim = super::simulation(topo, x0, x, &lat, tools, None, dt, 0.0);
+    Ridge {
+        sim,
+        lat,
+        held,
+        x_len,
+        ramp_time: t_ramp,
+        bending_time: tau,
+    }
+}
+
+impl Ridge {
+    /// (energy, stretching, bending) of the free sheet: the elastic energy
+    /// minus that of the clamped elements.
+    pub fn energies(&self) -> (f64, f64, f64) {
+        let s = &self.sim;
+        let (hs, hb) = held_split(s, &self.held, &self.lat);
+        let (st, be) = (s.energies.stretching - hs, s.energies.bending - hb);
+        (st + be, st, be)
+    }
+
+    /// Sag of the ridge line at mid-ridge (the node on y = 0 nearest to
+    /// x = 0) above the line between the vertices (towards the inside of the
+    /// V, which rounds the crease), in units of X.
+    pub fn sag(&self) -> f64 {
+        let s = &self.sim;
+        let i = (0..s.x0.len())
+            .filter(|&i| s.x0[i].y.abs() < 1e-9 * self.x_len)
+            .min_by(|&a, &b| s.x0[a].x.abs().total_cmp(&s.x0[b].x.abs()))
+            .unwrap();
+        s.x[i].z / self.x_len
+    }
+
+    /// Slope of log φ_A(ε) vs log ε: φ_A the area fraction of the free
+    /// sheet whose energy density exceeds ε, fitted over ε between the
+    /// densities exceeded by 30 % and by 1 % of the area.
+    pub fn focusing(&self) -> (f64, Vec<(f64, f64)>) {
+        let s = &self.sim;
+        let node_area = 3f64.sqrt() / 2.0 * self.lat.lattice_constant.powi(2);
+        let e = s.node_elastic_energies();
+        let mut dens: Vec<f64> = (0..e.len())
+            .filter(|&i| !self.held[i])
+            .map(|i| e[i] / node_area)
+            .filter(|d| *d > 0.0)
+            .collect();
+        dens.sort_by(|a, b| b.total_cmp(a));
+        let n = dens.len() as f64;
+        let curve: Vec<(f64, f64)> = dens.iter().enumerate().map(|(k, d)| (*d, (k + 1) as f64 / n)).collect();
+        let tail: Vec<&(f64, f64)> = curve.iter().filter(|(_, f)| *f >= 0.01 && *f <= 0.3).collect();
+        let lx: Vec<f64> = tail.iter().map(|(d, _)| d.ln()).collect();
+        let ly: Vec<f64> = tail.iter().map(|(_, f)| f.ln()).collect();
+        let slope = if lx.len() >= 3 { fit_line(&lx, &ly).0 } else { f64::NAN };
+        (slope, curve)
+    }
+}
+
+/// (stretching, bending) energy of the clamped elements.
+fn held_split(s: &crate::sim::Simulation, held: &[bool], lat: &Lattice) -> (f64, f64) {
+    let only_springs = Lattice {
+        hinge_constant: 0.0,
+        ..*lat
+    };
+    let st = held_element_energy(&s.topo, &s.x0, &s.x, held, &only_springs);
+    let all = held_element_energy(&s.topo, &s.x0, &s.x, held, lat);
+    (st, all - st)
+}
+
+/// Run one ridge quasi-statically.
+pub fn run_quasi_static(ratio: f64, o: &RidgeOptions) -> Result<(Ridge, RidgeResult), ScenarioError> {
+    let mut r = build(ratio, o, None);
+    let f_unit = r.lat.hinge_constant / r.lat.lattice_constant;
+    let times: Vec<f64> = (1..=o.increments)
+        .map(|i| r.ramp_time * i as f64 / o.increments as f64)
+        .collect();
+    let states = super::quasi_static(&mut r.sim, &times, o.tolerance * f_unit, 2_000_000, |_, _| {})?;
+    let last = states.last().unwrap();
+    if !last.converged {
+        return Err(ScenarioError::Failed(format!(
+            "ridge X/h = {ratio}: the relaxation did not converge (residual {:.3e} K/a)",
+            last.max_force / f_unit
+        )));
+    }
+    let evals = states.iter().map(|s| s.iterations + 1).sum();
+    let res = result(&r, ratio, o, "quasistatic", evals, last.max_force / f_unit);
+    Ok((r, res))
+}
+
+/// Run one ridge dynamically: ramp over `o.ramp` τ, hold with damping
+/// `o.damping`/τ until the energy changes by less than 1e-5 per τ/10 and
+/// the kinetic energy is below 1e-7 of it.
+pub fn run_dynamic(ratio: f64, o: &RidgeOptions) -> Result<(Ridge, RidgeResult), ScenarioError> {
+    let probe = build(ratio, o, None);
+    let tau = probe.bending_time;
+    let mut r = build(ratio, o, Some(o.ramp * tau));
+    r.sim.damping = o.damping / tau;
+    let steps_ramp = (r.ramp_time / r.sim.dt).ceil() as u64;
+    let check = ((0.1 * tau / r.sim.dt).ceil() as u64).max(10);
+    let max_steps = steps_ramp + 200 * check;
+    let mut last = f64::NAN;
+    let mut steps = 0u64;
+    loop {
+        r.sim
+            .step()
+            .map_err(|e| ScenarioError::Failed(format!("ridge X/h = {ratio}: {e}")))?;
+        steps += 1;
+        if steps > steps_ramp && steps % check == 0 {
+            r.sim.sync();
+            let (e, _, _) = r.energies();
+            let ke = r.sim.kinetic_energy();
+            if (e - last).abs() < 1e-5 * e && ke < 1e-7 * e {
+                break;
+            }
+            last = e;
+            if steps > max_steps {
+                return Err(ScenarioError::Failed(format!(
+                    "ridge X/h = {ratio}: the dynamic run did not settle in {steps} steps"
+                )));
+            }
+        }
+    }
+    r.sim.sync();
+    r.sim.compute_forces();
+    let f_unit = r.lat.hinge_constant / r.lat.lattice_constant;
+    let fmax = r.sim.f.iter().map(|f| f.abs().max_element()).fold(0.0, f64::max);
+    let res = result(&r, ratio, o, "dynamic", steps as usize, fmax / f_unit);
+    Ok((r, res))
+}
+
+fn result(r: &Ridge, ratio: f64, o: &RidgeOptions, loading: &str, evals: usize, residual: f64) -> RidgeResult {
+    let (e, st, be) = r.energies();
+    let kappa = r.lat.bending_modulus;
+    RidgeResult {
+        x_over_h: ratio,
+        nodes: o.nodes,
+        loading: loading.into(),
+        energy: e,
+        energy_over_kappa: e / kappa,
+        stretching: st,
+        bending: be,
+        scaled_energy: e / (kappa * ratio.powf(1.0 / 3.0) * o.phi.powf(7.0 / 3.0)),
+        bending_over_stretching: be / st,
+        force_evaluations: evals,
+        residual,
+        focusing_slope: r.focusing().0,
+        sag: r.sag(),
+    }
+}
+
+/// Validate the options.
+pub fn check(o: &RidgeOptions) -> Result<(), ScenarioError> {
+    if o.ratios.is_empty() {
+        return input("--ratios: give at least one X/h");
+    }
+    for &x in &o.ratios {
+        if !(x.is_finite() && x >= 5.0) {
+            return input(format!("--ratios {x}: X/h must be at least 5"));
+        }
+    }
+    if o.nodes < 8 || o.nodes > 2000 {
+        return input(format!("--nodes {}: must be between 8 and 2000", o.nodes));
+    }
+    if !(o.phi > 0.0 && o.phi < std::f64::consts::PI) {
+        return input(format!("--phi {}: the bend angle must be in (0, π)", o.phi));
+    }
+    if !["quasistatic", "dynamic", "both"].contains(&o.loading.as_str()) {
+        return input(format!(
+            "--loading {}: allowed are quasistatic, dynamic, both",
+            o.loading
+        ));
+    }
+    if !(1..=4).contains(&o.clamp_columns) {
+        return input(format!("--clamp-columns {}: allowed are 1 to 4", o.clamp_columns));
+    }
+    if o.increments == 0 {
+        return input("--increments 0: must be at least 1");
+    }
+    positive("tolerance", o.tolerance)?;
+    positive("ramp", o.ramp)?;
+    positive("damping", o.damping)?;
+    Ok(())
+}
+
+/// `crumple scenario ridge`: the runs, the table, the fit, the files.
+pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool) -> Result<String, ScenarioError> {
+    check(o)?;
+    let mut sink = Sink::new(out, overwrite)?;
+    let mut results = Vec::new();
+    let mut curves = Vec::new();
+    for &ratio in &o.ratios {
+        if o.loading != "dynamic" {
+            let (r, res) = run_quasi_static(ratio, o)?;
+            curves.push((ratio, r.focusing().1));
+            results.push(res);
+        }
+        if o.loading != "quasistatic" {
+            let (_, res) = run_dynamic(ratio, o)?;
+            results.push(res);
+        }
+    }
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "single ridge, φ = {:.4} rad, {} lattice constants along X (thesis §4.1, fig. 4.1)",
+        o.phi, o.nodes
+    );
+    let _ = writeln!(
+        t,
+        "{:>7} {:>11} {:>12} {:>10} {:>7} {:>9} {:>9} {:>9}",
+        "X/h", "loading", "E/κ", "E/κ(X/h)^⅓φ^⁷ᐟ³", "B/S", "φ_A slope", "sag/X", "force ev."
+    );
+    for r in &results {
+        let _ = writeln!(
+            t,
+            "{:>7.1} {:>11} {:>12.4} {:>16.4} {:>7.3} {:>9.3} {:>9.4} {:>9}",
+            r.x_over_h,
+            r.loading,
+            r.energy_over_kappa,
+            r.scaled_energy,
+            r.bending_over_stretching,
+            r.focusing_slope,
+            r.sag,
+            r.force_evaluations
+        );
+    }
+    let qs: Vec<&RidgeResult> = results.iter().filter(|r| r.loading == "quasistatic").collect();
+    let mut summary = serde_json::json!({ "options": o, "results": results });
+    if qs.len() >= 2 {
+        let lx: Vec<f64> = qs.iter().map(|r| r.x_over_h.ln()).collect();
+        let ly: Vec<f64> = qs.iter().map(|r| r.energy.ln()).collect();
+        let (slope, _) = fit_line(&lx, &ly);
+        let _ = writeln!(t, "energy exponent d ln E / d ln(X/h) = {slope:.3} (theory 1/3 = 0.333)");
+        summary["energy_exponent"] = serde_json::json!(slope);
+    }
+    for ratio in &o.ratios {
+        let a = results.iter().find(|r| r.x_over_h == *ratio && r.loading == "quasistatic");
+        let b = results.iter().find(|r| r.x_over_h == *ratio && r.loading == "dynamic");
+        if let (Some(a), Some(b)) = (a, b) {
+            let _ = writeln!(
+                t,
+                "X/h = {ratio}: dynamic/quasi-static energy = {:.4}, force evaluations {} vs {} (ratio {:.1})",
+                b.energy / a.energy,
+                b.force_evaluations,
+                a.force_evaluations,
+                b.force_evaluations as f64 / a.force_evaluations as f64
+            );
+        }
+    }
+    let rows: Vec<Vec<f64>> = results
+        .iter()
+        .map(|r| {
+            vec![
+                r.x_over_h,
+                if r.loading == "quasistatic" { 0.0 } else { 1.0 },
+                r.energy,
+                r.stretching,
+                r.bending,
+                r.scaled_energy,
+                r.bending_over_stretching,
+                r.focusing_slope,
+                r.sag,
+                r.force_evaluations as f64,
+                r.residual,
+            ]
+        })
+        .collect();
+    sink.write(
+        "ridge.csv",
+        csv(
+            &[
+                "x_over_h",
+                "dynamic",
+                "energy_J",
+                "stretching_J",
+                "bending_J",
+                "scaled_energy",
+                "b_over_s",
+                "focusing_slope",
+                "sag_over_x",
+                "force_evaluations",
+                "residual_k_over_a",
+            ],
+            &rows,
+        )
+        .as_bytes(),
+    )?;
+    for (ratio, c) in &curves {
+        let rows: Vec<Vec<f64>> = c.iter().map(|(d, f)| vec![*d, *f]).collect();
+        sink.write(
+            &format!("focusing_xh{ratio}.csv"),
+            csv(&["energy_density_J_per_m2", "area_fraction"], &rows).as_bytes(),
+        )?;
+    }
+    sink.write(
+        "ridge.json",
+        serde_json::to_string_pretty(&summary).unwrap().as_bytes(),
+    )?;
+    t.push_str(&sink.footer());
+    Ok(t)
+}

@@ -1,0 +1,390 @@
+//! Thin-walled boxes and cans compressed between two frictionless rigid
+//! plates (thesis appendix A, fig. 6.2).
+//!
+//! The shell is closed (top and base joined to the walls along all edges)
+//! and its generated mesh is its rest shape (rest lengths and rest dihedral
+//! angles, so the undeformed shell is force-free). The base rests on a
+//! fixed plate; the top plate moves down at a constant speed. Reported: the
+//! force on the plates F/(Y h²) against the relative compression ε = δ/H.
+//! Theory: a perfect cylinder keeps a uniform axial strain, with stiffness
+//! 2πR h Y/H (membrane theory), until the classical critical load
+//! F_c = 2π Y h²/√(3(1 − ν²)) = 3.85 Y h² (ν = 1/3), then collapses into
+//! diamond buckles; the elastic box of the thesis peaks near 1.7 Y h² at a
+//! compression more than ten times larger.
+
+use super::{Lattice, ScenarioError, Sink, csv, fit_line, input, positive};
+use crate::contact::triangles::{TriangleContacts, TriangleParams};
+use crate::mesh::shells::{closed_box, closed_can};
+use crate::tools::{Shape, Tool, Tools};
+use crate::topology::Topology;
+use glam::DVec3;
+use std::fmt::Write as _;
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ShellOptions {
+    /// can | box
+    pub kind: String,
+    /// Can: R/h; box: side L/h.
+    pub size: f64,
+    /// Height over R (can) or over L (box).
+    pub aspect: f64,
+    /// Lattice constant a/h (≥ 1 with contacts: the 90° edges).
+    pub a_over_h: f64,
+    /// Plate speed in units of the sound speed √(Y/ρ).
+    pub speed: f64,
+    /// Final relative compression ε.
+    pub strain: f64,
+    /// Self-contact (triangle contacts) on or off.
+    pub contacts: bool,
+    /// Rows of the force curve.
+    pub samples: usize,
+    /// Random perturbation of the node positions, in units of a.
+    pub imperfection: f64,
+}
+
+impl ShellOptions {
+    pub fn can() -> Self {
+        ShellOptions {
+            kind: "can".into(),
+            size: 40.0,
+            aspect: 2.0,
+            a_over_h: 1.0,
+            speed: 2e-3,
+            strain: 0.05,
+            contacts: true,
+            samples: 400,
+            imperfection: 1e-3,
+        }
+    }
+    pub fn cube() -> Self {
+        ShellOptions {
+            kind: "box".into(),
+            size: 50.0,
+            aspect: 1.0,
+            strain: 0.2,
+            ..Self::can()
+        }
+    }
+}
+
+/// One sample of the force curve.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct ShellSample {
+    pub strain: f64,
+    /// Force on the moving top plate / (Y h²).
+    pub top: f64,
+    /// Force on the fixed base plate / (Y h²).
+    pub base: f64,
+    pub stretching: f64,
+    pub bending: f64,
+    pub contact: f64,
+    pub kinetic: f64,
+    pub work: f64,
+    pub dissipated: f64,
+    pub contacts: u64,
+    /// Axial strain of the walls' middle half: 1 − (z̄₊ − z̄₋)/(H/2), with
+    /// z̄± the mean height of the wall nodes born at z = ±H/4.
+    pub wall_strain: f64,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ShellResult {
+    pub kind: String,
+    pub nodes: usize,
+    pub size: f64,
+    /// Largest top-plate force / (Y h²), and the compression where it was.
+    pub peak_force: f64,
+    pub peak_strain: f64,
+    /// Theory peak / (Y h²): 3.85 (can, classical), 1.7 (box, thesis fig. 6.2).
+    pub reference_peak: f64,
+    /// Initial slope dF/dε_wall (N), against the walls' own strain, and the
+    /// membrane value 2πRhY (can) or 4LhY (box).
+    pub stiffness: f64,
+    pub membrane_stiffness: f64,
+    /// |work − (ΔE + dissipated)| / work at the end.
+    pub balance_error: f64,
+    pub steps: u64,
+    pub samples: Vec<ShellSample>,
+}
+
+pub fn check(o: &ShellOptions) -> Result<(), ScenarioError> {
+    if !["can", "box"].contains(&o.kind.as_str()) {
+        return input(format!("shell kind {}: allowed are can, box", o.kind));
+    }
+    if !(o.size.is_finite() && o.size >= 4.0) {
+        return input(format!("--size {}: R/h or L/h must be at least 4", o.size));
+    }
+    positive("aspect", o.aspect)?;
+    positive("a-over-h", o.a_over_h)?;
+    if o.contacts && o.a_over_h < 1.0 {
+        return input(format!(
+            "--a-over-h {}: with contacts the lattice constant must be at least h (the shell's 90° edges would otherwise touch themselves at rest)",
+            o.a_over_h
+        ));
+    }
+    if !(o.speed > 0.0 && o.speed <= 0.05) {
+        return input(format!("--speed {}: the plate speed must be in (0, 0.05] sound speeds", o.speed));
+    }
+    if !(o.strain > 0.0 && o.strain < 0.9) {
+        return input(format!("--strain {}: must be in (0, 0.9)", o.strain));
+    }
+    if o.samples < 2 {
+        return input("--samples: at least 2");
+    }
+    if !(o.imperfection.is_finite() && o.imperfection >= 0.0) {
+        return input(format!("--imperfection {}: must be ≥ 0", o.imperfection));
+    }
+    Ok(())
+}
+
+/// Build and compress the shell.
+pub fn run(o: &ShellOptions, mut snapshot: impl FnMut(f64, &[DVec3], &[[u32; 3]])) -> Result<ShellResult, ScenarioError> {
+    check(o)?;
+    let h = 1e-3;
+    let a = o.a_over_h * h;
+    let (mesh, height, membrane) = if o.kind == "can" {
+        let r = o.size * h;
+        let s = closed_can(r, o.aspect * r, a).map_err(|e| ScenarioError::Input(e.to_string()))?;
+        (s.mesh, o.aspect * r, 2.0 * std::f64::consts::PI * r * h)
+    } else {
+        let l = o.size * h;
+        let s = closed_box([l, l, o.aspect * l], a).map_err(|e| ScenarioError::Input(e.to_string()))?;
+        (s.mesh, o.aspect * l, 4.0 * l * h)
+    };
+    let y = 1e9;
+    let lat = Lattice::new(y, h, 1000.0, a);
+    let x0: Vec<DVec3> = mesh.positions.iter().map(|p| DVec3::from_array(*p)).collect();
+    let topo = Topology::build(x0.len(), &mesh.triangles).map_err(|e| ScenarioError::Input(e.to_string()))?;
+    let mut x = x0.clone();
+    for (i, p) in x.iter_mut().enumerate() {
+        let i = i as u64;
+        use crate::lattice::keyed_uniform as u;
+        *p += DVec3::new(u(11, 0, i), u(11, 1, i), u(11, 2, i)) * (o.imperfection * a);
+    }
+    let v = o.speed * lat.sound_speed();
+    let travel = o.strain * height;
+    let k_plate = lat.spring_constant;
+    let plate = |name: &str, z: f64, normal: DVec3, vel: DVec3| Tool {
+        name: name.into(),
+        shape: Shape::Plane { normal },
+        origin: DVec3::new(0.0, 0.0, z),
+        velocity: vel,
+        stop_time: travel / v,
+        stiffness: k_plate,
+    };
+    let tools = Tools::new(
+        vec![
+            plate("top", 0.5 * (height + h), DVec3::NEG_Z, DVec3::new(0.0, 0.0, -v)),
+            plate("base", -0.5 * (height + h), DVec3::Z, DVec3::ZERO),
+        ],
+        vec![],
+        h,
+        x0.len(),
+    );
+    let contact = o.contacts.then(|| {
+        Box::new(TriangleContacts::new(
+            &topo,
+            &x0,
+            TriangleParams {
+                thickness: h,
+                pressure_modulus: y / h,
+                edge_stiffness: y * a * a / h,
+                adhesion: 0.0,
+                friction: 0.0,
+                skin: 0.5 * h,
+            },
+        )) as Box<dyn crate::contact::ContactModel>
+    });
+    // Contacts add about the pressure stiffness of a node's area.
+    let k_contact = if o.contacts { y / h * 3f64.sqrt() / 2.0 * a * a / h } else { 0.0 };
+    let dt = 0.5 * lat.stable_time_step(k_plate + k_contact);
+    // Damping at the lowest axial frequency π c/H: the force curve is read
+    // close to equilibrium without overdamping the collapse.
+    let gamma = std::f64::consts::PI * lat.sound_speed() / height;
+    let triangles = topo.triangles.clone();
+    // Wall nodes born at z = ±H/4 (within a/2), away from the caps' edges.
+    let band = |sign: f64| -> Vec<usize> {
+        (0..x0.len())
+            .filter(|&i| {
+                let p = x0[i];
+                let on_wall = p.z.abs() < 0.5 * height - 0.5 * a;
+                on_wall && (p.z - sign * 0.25 * height).abs() <= 0.5 * a
+            })
+            .collect()
+    };
+    let (upper, lower) = (band(1.0), band(-1.0));
+    let mean_z = |x: &[DVec3], s: &[usize]| s.iter().map(|&i| x[i].z).sum::<f64>() / s.len() as f64;
+    let gauge0 = mean_z(&x0, &upper) - mean_z(&x0, &lower);
+    let mut sim = super::simulation(topo, x0, x, &lat, tools, contact, dt, gamma);
+    let total_steps = (travel / v / dt).ceil() as u64;
+    let every = (total_steps / o.samples as u64).max(1);
+    let snap_at = [0.25, 0.5, 0.75, 1.0];
+    let mut next_snap = 0;
+    let e0 = sim.energies.potential();
+    let yh2 = y * h * h;
+    let mut samples = Vec::new();
+    for step in 1..=total_steps {
+        sim.step().map_err(|e| ScenarioError::Failed(format!("{} compression: {e}", o.kind)))?;
+        if step % every == 0 || step == total_steps {
+            sim.sync();
+            let t = super::tools(&sim);
+            let loads = t.loads();
+            let en = sim.energies;
+            let strain = (v * sim.time).min(travel) / height;
+            samples.push(ShellSample {
+                strain,
+                top: loads[0].force.z / yh2,
+                base: -loads[1].force.z / yh2,
+                stretching: en.stretching,
+                bending: en.bending,
+                contact: en.contact,
+                kinetic: sim.kinetic_energy(),
+                work: sim.work,
+                dissipated: sim.dissipated,
+                contacts: sim.contact_stats().contacts,
+                wall_strain: 1.0 - (mean_z(&sim.x, &upper) - mean_z(&sim.x, &lower)) / gauge0,
+            });
+            if !sim.energies.potential().is_finite() {
+                return Err(ScenarioError::Failed(format!("{} compression: energy not finite", o.kind)));
+            }
+            if next_snap < snap_at.len() && strain >= snap_at[next_snap] * o.strain - 1e-12 {
+                snapshot(strain, &sim.x, &triangles);
+                next_snap += 1;
+            }
+        }
+    }
+    let (peak_i, peak) = samples
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (i, s.top))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap();
+    // Initial stiffness: fit over the first third of the rise to the peak,
+    // after the plate has settled on the shell (F > 5 % of the peak).
+    let rise: Vec<&ShellSample> = samples[..=peak_i]
+        .iter()
+        .filter(|s| s.top > 0.05 * peak && s.top < 0.35 * peak)
+        .collect();
+    let stiffness = if rise.len() >= 3 {
+        let xs: Vec<f64> = rise.iter().map(|s| s.wall_strain).collect();
+        let ys: Vec<f64> = rise.iter().map(|s| s.top * yh2).collect();
+        fit_line(&xs, &ys).0
+    } else {
+        f64::NAN
+    };
+    let last = samples.last().unwrap();
+    let de = last.stretching + last.bending + last.contact + last.kinetic + super::tools(&sim).loads()[0].energy
+        + super::tools(&sim).loads()[1].energy
+        - e0;
+    let balance_error = (last.work - de - last.dissipated).abs() / last.work.abs().max(1e-300);
+    Ok(ShellResult {
+        kind: o.kind.clone(),
+        nodes: sim.nodes(),
+        size: o.size,
+        peak_force: peak,
+        peak_strain: samples[peak_i].strain,
+        reference_peak: if o.kind == "can" {
+            2.0 * std::f64::consts::PI / (3.0f64 * (1.0 - 1.0 / 9.0)).sqrt()
+        } else {
+            1.7
+        },
+        stiffness,
+        membrane_stiffness: membrane * y,
+        balance_error,
+        steps: total_steps,
+        samples,
+    })
+}
+
+/// `crumple scenario can|box`.
+pub fn command(o: &ShellOptions, out: Option<&std::path::Path>, overwrite: bool) -> Result<String, ScenarioError> {
+    check(o)?;
+    let mut sink = Sink::new(out, overwrite)?;
+    let mut snaps: Vec<(f64, String)> = Vec::new();
+    let mut files: Vec<(String, String)> = Vec::new();
+    let r = run(o, |strain, x, tris| {
+        let name = format!("{}_{:04}.vtu", o.kind, snaps.len());
+        files.push((name.clone(), crate::output::vtk::vtu(x, tris, &[])));
+        snaps.push((strain, name));
+    })?;
+    for (name, text) in &files {
+        sink.write(name, text.as_bytes())?;
+    }
+    sink.write(&format!("{}.pvd", o.kind), crate::output::vtk::pvd(&snaps).as_bytes())?;
+    let rows: Vec<Vec<f64>> = r
+        .samples
+        .iter()
+        .map(|s| {
+            vec![
+                s.strain,
+                s.top,
+                s.base,
+                s.stretching,
+                s.bending,
+                s.contact,
+                s.kinetic,
+                s.work,
+                s.dissipated,
+                s.contacts as f64,
+                s.wall_strain,
+            ]
+        })
+        .collect();
+    sink.write(
+        &format!("{}.csv", o.kind),
+        csv(
+            &[
+                "strain",
+                "force_top_over_yh2",
+                "force_base_over_yh2",
+                "stretching_J",
+                "bending_J",
+                "contact_J",
+                "kinetic_J",
+                "work_J",
+                "dissipated_J",
+                "contacts",
+                "wall_strain",
+            ],
+            &rows,
+        )
+        .as_bytes(),
+    )?;
+    let summary = serde_json::json!({ "options": o, "result": {
+        "kind": r.kind, "nodes": r.nodes, "peak_force_over_yh2": r.peak_force, "peak_strain": r.peak_strain,
+        "reference_peak_over_yh2": r.reference_peak, "stiffness_N": r.stiffness,
+        "membrane_stiffness_N": r.membrane_stiffness, "balance_error": r.balance_error, "steps": r.steps } });
+    sink.write(
+        &format!("{}.json", o.kind),
+        serde_json::to_string_pretty(&summary).unwrap().as_bytes(),
+    )?;
+    let mut t = String::new();
+    let what = if o.kind == "can" { "R/h" } else { "L/h" };
+    let _ = writeln!(
+        t,
+        "{} between plates (thesis appendix A, fig. 6.2): {what} = {}, {} nodes, {} steps",
+        o.kind, o.size, r.nodes, r.steps
+    );
+    let _ = writeln!(
+        t,
+        "peak force F/(Y h²) = {:.3} at ε = {:.4}   (reference {:.2}{})",
+        r.peak_force,
+        r.peak_strain,
+        r.reference_peak,
+        if o.kind == "can" {
+            ": classical 2π/√(3(1−ν²))"
+        } else {
+            ": thesis fig. 6.2 at L/h = 1000"
+        }
+    );
+    let _ = writeln!(
+        t,
+        "initial stiffness dF/dε = {:.4e} N vs membrane {:.4e} N (ratio {:.3})",
+        r.stiffness,
+        r.membrane_stiffness,
+        r.stiffness / r.membrane_stiffness
+    );
+    let _ = writeln!(t, "energy balance error {:.2e}", r.balance_error);
+    t.push_str(&sink.footer());
+    Ok(t)
+}
