@@ -232,6 +232,37 @@ enum ScenarioCmd {
         #[arg(long)]
         overwrite: bool,
     },
+    /// Any closed or open shell from a mesh file (OBJ, STL, VTK, VTU; its shape is the rest shape)
+    /// compressed along z between plates: F/(Yh²) vs ε.
+    Plates {
+        /// The mesh file (metres).
+        #[arg(long)]
+        mesh: PathBuf,
+        /// Thickness h (m).
+        #[arg(long, allow_negative_numbers = true)]
+        thickness: f64,
+        /// Plate speed in sound speeds √(Y/ρ).
+        #[arg(long, default_value_t = 2e-3, allow_negative_numbers = true)]
+        speed: f64,
+        /// Final relative compression ε.
+        #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
+        strain: f64,
+        /// Switch self-contact off.
+        #[arg(long)]
+        no_contacts: bool,
+        /// Rows of the force curve.
+        #[arg(long, default_value_t = 400)]
+        samples: usize,
+        /// Random perturbation of the nodes, in units of the mean edge.
+        #[arg(long, default_value_t = 1e-3, allow_negative_numbers = true)]
+        imperfection: f64,
+        /// Output folder (none: print only).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        /// Replace the files of a non-empty output folder.
+        #[arg(long)]
+        overwrite: bool,
+    },
     /// Closed can between plates (thesis appendix A): F/(Yh²) vs ε, peak vs 3.85 (classical).
     Can {
         /// R/h (default 40).
@@ -422,6 +453,31 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
                 offset,
                 tolerance,
                 bins,
+            },
+            out.as_deref(),
+            overwrite,
+        ),
+        ScenarioCmd::Plates {
+            mesh,
+            thickness,
+            speed,
+            strain,
+            no_contacts,
+            samples,
+            imperfection,
+            out,
+            overwrite,
+        } => sc::shells::command(
+            &sc::shells::ShellOptions {
+                kind: "mesh".into(),
+                speed,
+                strain,
+                contacts: !no_contacts,
+                samples,
+                imperfection,
+                mesh: Some(mesh),
+                thickness: Some(thickness),
+                ..sc::shells::ShellOptions::can()
             },
             out.as_deref(),
             overwrite,

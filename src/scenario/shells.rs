@@ -40,6 +40,11 @@ pub struct ShellOptions {
     pub samples: usize,
     /// Random perturbation of the node positions, in units of a.
     pub imperfection: f64,
+    /// kind = "mesh": the shell's mesh file (OBJ, STL, VTK, VTU), in metres;
+    /// its shape is the rest shape and it is compressed along z.
+    pub mesh: Option<std::path::PathBuf>,
+    /// kind = "mesh": the thickness h (m).
+    pub thickness: Option<f64>,
 }
 
 impl ShellOptions {
@@ -54,6 +59,8 @@ impl ShellOptions {
             contacts: true,
             samples: 400,
             imperfection: 1e-3,
+            mesh: None,
+            thickness: None,
         }
     }
     pub fn cube() -> Self {
@@ -108,8 +115,14 @@ pub struct ShellResult {
 }
 
 pub fn check(o: &ShellOptions) -> Result<(), ScenarioError> {
-    if !["can", "box"].contains(&o.kind.as_str()) {
-        return input(format!("shell kind {}: allowed are can, box", o.kind));
+    if !["can", "box", "mesh"].contains(&o.kind.as_str()) {
+        return input(format!("shell kind {}: allowed are can, box, mesh", o.kind));
+    }
+    if o.kind == "mesh" {
+        if o.mesh.is_none() {
+            return input("--mesh: a mesh file is required");
+        }
+        positive("thickness", o.thickness.unwrap_or(f64::NAN))?;
     }
     if !(o.size.is_finite() && o.size >= 4.0) {
         return input(format!("--size {}: R/h or L/h must be at least 4", o.size));
@@ -140,9 +153,27 @@ pub fn check(o: &ShellOptions) -> Result<(), ScenarioError> {
 /// Build and compress the shell.
 pub fn run(o: &ShellOptions, mut snapshot: impl FnMut(f64, &[DVec3], &[[u32; 3]])) -> Result<ShellResult, ScenarioError> {
     check(o)?;
-    let h = 1e-3;
-    let a = o.a_over_h * h;
-    let (mesh, height, membrane) = if o.kind == "can" {
+    let h = o.thickness.unwrap_or(1e-3);
+    let mut a = o.a_over_h * h;
+    let (mesh, height, membrane) = if let Some(path) = &o.mesh {
+        let imp = crate::mesh::import::read_path(path, &Default::default())
+            .map_err(|e| ScenarioError::Input(format!("--mesh {}: {e}", path.display())))?;
+        let q = imp.mesh.quality();
+        a = q.mean_edge;
+        if o.contacts && q.min_edge < h {
+            return input(format!(
+                "--mesh {}: shortest edge {:.3e} m is below the thickness {h:.3e} m; with contacts every edge must be at least h (or use --no-contacts)",
+                path.display(),
+                q.min_edge
+            ));
+        }
+        let (lo, hi) = imp.mesh.positions.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, u), p| (l.min(p[2]), u.max(p[2])));
+        // Centre the mesh on z = 0 so the plates sit at ±H/2.
+        let mut m = imp.mesh;
+        let mid = 0.5 * (lo + hi);
+        m.positions.iter_mut().for_each(|p| p[2] -= mid);
+        (m, hi - lo, f64::NAN)
+    } else if o.kind == "can" {
         let r = o.size * h;
         let s = closed_can(r, o.aspect * r, a).map_err(|e| ScenarioError::Input(e.to_string()))?;
         (s.mesh, o.aspect * r, 2.0 * std::f64::consts::PI * r * h)
@@ -283,10 +314,10 @@ pub fn run(o: &ShellOptions, mut snapshot: impl FnMut(f64, &[DVec3], &[[u32; 3]]
         size: o.size,
         peak_force: peak,
         peak_strain: samples[peak_i].strain,
-        reference_peak: if o.kind == "can" {
-            2.0 * std::f64::consts::PI / (3.0f64 * (1.0 - 1.0 / 9.0)).sqrt()
-        } else {
-            1.7
+        reference_peak: match o.kind.as_str() {
+            "can" => 2.0 * std::f64::consts::PI / (3.0f64 * (1.0 - 1.0 / 9.0)).sqrt(),
+            "box" => 1.7,
+            _ => f64::NAN,
         },
         stiffness,
         membrane_stiffness: membrane * y,
@@ -359,22 +390,36 @@ pub fn command(o: &ShellOptions, out: Option<&std::path::Path>, overwrite: bool)
         serde_json::to_string_pretty(&summary).unwrap().as_bytes(),
     )?;
     let mut t = String::new();
-    let what = if o.kind == "can" { "R/h" } else { "L/h" };
-    let _ = writeln!(
-        t,
-        "{} between plates (thesis appendix A, fig. 6.2): {what} = {}, {} nodes, {} steps",
-        o.kind, o.size, r.nodes, r.steps
-    );
+    match o.kind.as_str() {
+        "mesh" => {
+            let _ = writeln!(
+                t,
+                "{} between plates: {} nodes, h = {:e} m, {} steps",
+                o.mesh.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
+                r.nodes,
+                o.thickness.unwrap_or(f64::NAN),
+                r.steps
+            );
+        }
+        k => {
+            let what = if k == "can" { "R/h" } else { "L/h" };
+            let _ = writeln!(
+                t,
+                "{k} between plates (thesis appendix A, fig. 6.2): {what} = {}, {} nodes, {} steps",
+                o.size, r.nodes, r.steps
+            );
+        }
+    }
     let _ = writeln!(
         t,
         "peak force F/(Y h²) = {:.3} at ε = {:.4}   (reference {:.2}{})",
         r.peak_force,
         r.peak_strain,
         r.reference_peak,
-        if o.kind == "can" {
-            ": classical 2π/√(3(1−ν²))"
-        } else {
-            ": thesis fig. 6.2 at L/h = 1000"
+        match o.kind.as_str() {
+            "can" => ": classical 2π/√(3(1−ν²))",
+            "box" => ": thesis fig. 6.2 at L/h = 1000",
+            _ => ": none for an imported shape",
         }
     );
     let _ = writeln!(

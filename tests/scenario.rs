@@ -1,0 +1,141 @@
+//! Scaled-down 3D confinement scenarios (issue 7): each checks its
+//! qualitative outcome and the small-deflection numbers against theory.
+
+mod common;
+use common::{bin, tmp};
+use crumple::scenario::ridge::{self, RidgeOptions};
+use crumple::scenario::shells::{self, ShellOptions};
+
+#[test]
+fn can_between_plates_has_the_membrane_stiffness_then_buckles_at_the_classical_load() {
+    let o = ShellOptions {
+        size: 10.0,
+        strain: 0.1,
+        samples: 100,
+        ..ShellOptions::can()
+    };
+    let mut snaps = 0;
+    let r = shells::run(&o, |_, _, _| snaps += 1).unwrap();
+    assert_eq!(snaps, 4);
+    // Membrane theory: F = 2πRhY ε_wall (3 %).
+    let k = r.stiffness / r.membrane_stiffness;
+    assert!((k - 1.0).abs() < 0.03, "stiffness / membrane = {k}");
+    // Classical critical load 2π/√(3(1−ν²)) Y h² = 3.848 Y h² (5 %).
+    assert!((r.reference_peak - 3.848).abs() < 1e-3);
+    let p = r.peak_force / r.reference_peak;
+    assert!((p - 1.0).abs() < 0.05, "peak {:.3} Y h² vs {:.3}", r.peak_force, r.reference_peak);
+    // Then it collapses: the force after the peak falls well below it.
+    let after = r.samples.last().unwrap().top;
+    assert!(r.peak_strain < 0.095 && after < 0.7 * r.peak_force, "{after} vs {}", r.peak_force);
+    // Books: plate work = energy change + dissipation.
+    assert!(r.balance_error < 1e-3, "{}", r.balance_error);
+    // The base plate carries the same load at quasi-static rates.
+    let mid = &r.samples[r.samples.len() / 4];
+    assert!((mid.base - mid.top).abs() < 0.05 * mid.top, "{} vs {}", mid.base, mid.top);
+}
+
+#[test]
+fn box_between_plates_peaks_later_than_the_can() {
+    let o = ShellOptions {
+        size: 12.0,
+        strain: 0.3,
+        samples: 100,
+        ..ShellOptions::cube()
+    };
+    let r = shells::run(&o, |_, _, _| {}).unwrap();
+    let k = r.stiffness / r.membrane_stiffness;
+    assert!((k - 1.0).abs() < 0.1, "box stiffness / 4LhY = {k}");
+    // Thesis fig. 6.2: the box's maximum comes at a much larger compression
+    // than the can's (ε ≈ 0.06–0.08 at these sizes).
+    assert!(r.peak_strain > 0.12, "box peak at ε = {}", r.peak_strain);
+    assert!(r.peak_force > 0.5 && r.peak_force < 4.0, "{}", r.peak_force);
+}
+
+fn tiny_ridge() -> RidgeOptions {
+    RidgeOptions {
+        ratios: vec![50.0],
+        nodes: 16,
+        ..RidgeOptions::default()
+    }
+}
+
+#[test]
+fn ridge_quasi_static_and_dynamic_loading_give_the_same_energy() {
+    let o = tiny_ridge();
+    let (_, qs) = ridge::run_quasi_static(50.0, &o).unwrap();
+    let (_, dy) = ridge::run_dynamic(50.0, &o).unwrap();
+    let ratio = dy.energy / qs.energy;
+    assert!((ratio - 1.0).abs() < 0.02, "dynamic / quasi-static = {ratio}");
+    assert!(
+        qs.force_evaluations * 2 < dy.force_evaluations,
+        "{} vs {}",
+        qs.force_evaluations,
+        dy.force_evaluations
+    );
+    // A ridge: bending dominates, the crease rounds towards the inside of
+    // the V, the energy is of the order of κ (X/h)^{1/3} φ^{7/3}.
+    assert!(qs.bending_over_stretching > 3.0, "{}", qs.bending_over_stretching);
+    assert!(qs.sag > 0.0 && qs.sag < 0.1, "{}", qs.sag);
+    assert!(qs.scaled_energy > 0.3 && qs.scaled_energy < 1.5, "{}", qs.scaled_energy);
+    assert!(qs.residual < o.tolerance, "{}", qs.residual);
+}
+
+#[test]
+fn ridge_energy_grows_with_length_and_is_the_same_on_one_and_two_threads() {
+    let o = tiny_ridge();
+    let run = |threads: usize, ratio: f64| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| ridge::run_quasi_static(ratio, &o).unwrap().1)
+    };
+    let (a, b) = (run(1, 50.0), run(2, 50.0));
+    assert_eq!(a.energy.to_bits(), b.energy.to_bits());
+    assert_eq!(a.force_evaluations, b.force_evaluations);
+    let short = run(2, 20.0);
+    // E/κ grows with X/h, more slowly than linearly.
+    assert!(a.energy_over_kappa > short.energy_over_kappa, "{} {}", a.energy_over_kappa, short.energy_over_kappa);
+    assert!(a.energy_over_kappa < short.energy_over_kappa * 2.5);
+}
+
+#[test]
+fn scenario_cli_writes_its_files_and_refuses_bad_input_with_status_2() {
+    let out = tmp("scenario", "ridge");
+    let o = bin()
+        .args(["scenario", "ridge", "--ratios", "30", "--nodes", "12", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("single ridge") && text.contains("ridge.csv"), "{text}");
+    for f in ["ridge.csv", "ridge.json", "focusing_xh30.csv"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("ridge.json")).unwrap()).unwrap();
+    assert!(json["results"][0]["energy"].as_f64().unwrap() > 0.0);
+    for (args, needle) in [
+        (vec!["scenario", "ridge", "--nodes", "3"], "--nodes"),
+        (vec!["scenario", "ridge", "--loading", "fast"], "--loading"),
+        (vec!["scenario", "ridge", "--ratios", "2"], "--ratios"),
+        (vec!["scenario", "can", "--a-over-h", "0.5"], "--a-over-h"),
+        (vec!["scenario", "can", "--speed", "0.5"], "--speed"),
+        (vec!["scenario", "box", "--strain", "1.2"], "--strain"),
+        (vec!["scenario", "dcone", "--eps", "0.1,0.05"], "--eps"),
+        (vec!["scenario", "dcone", "--rim", "1.2"], "--rim"),
+    ] {
+        let o = bin().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    // A non-empty output folder is refused and left as it was.
+    let before = std::fs::read(out.join("ridge.csv")).unwrap();
+    let o = bin()
+        .args(["scenario", "ridge", "--ratios", "40", "--nodes", "12", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not empty"));
+    assert_eq!(std::fs::read(out.join("ridge.csv")).unwrap(), before);
+    let _ = std::fs::remove_dir_all(&out);
+}
