@@ -136,6 +136,10 @@ pub struct Model {
     /// beam: yield stress σ_s (Pa); default: elastic.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub yield_stress: Option<f64>,
+    /// beam: damping ratio ζ of the per-DOF damping C = 2ζ √(M K_diag)
+    /// (thesis §3.1); default 0 (only integrator.damping).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_ratio: Option<f64>,
     /// Expert override of the spring constant k (N/m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spring_constant: Option<f64>,
@@ -152,6 +156,7 @@ impl Default for Model {
             kind: default_model(),
             section: None,
             yield_stress: None,
+            damping_ratio: None,
             spring_constant: None,
             hinge_constant: None,
         }
@@ -378,6 +383,11 @@ pub struct Derived {
     pub beam_section: Option<String>,
     /// Beam model: yield stress σ_s (Pa); None: elastic.
     pub yield_stress: Option<f64>,
+    /// Beam model: damping ratio ζ of the per-DOF damping (0: off).
+    pub beam_damping_ratio: f64,
+    /// Beam model: the largest per-DOF damping rate 2ζ√(K_dd/M) of an
+    /// interior node (1/s; 0 when off).
+    pub beam_damping_max_rate: f64,
     /// Poisson ratio ν (1/3 for Seung).
     pub poisson_ratio: f64,
     /// Beam model: scalar rotational inertia I of a node (kg m²); 0 for Seung.
@@ -724,6 +734,7 @@ impl Config {
         let beam_only = [
             ("model.section", self.model.section.is_some()),
             ("model.yield_stress", self.model.yield_stress.is_some()),
+            ("model.damping_ratio", self.model.damping_ratio.is_some()),
         ];
         let seung_only = [
             ("model.spring_constant", self.model.spring_constant.is_some()),
@@ -733,7 +744,7 @@ impl Config {
             return Err(invalid(
                 key,
                 format!("set with model.kind = \"{}\"", self.model.kind),
-                "model.section and model.yield_stress need model.kind = \"beam\"",
+                "model.section, model.yield_stress and model.damping_ratio need model.kind = \"beam\"",
             ));
         }
         if is_beam && let Some((key, _)) = seung_only.iter().find(|(_, set)| *set) {
@@ -757,6 +768,11 @@ impl Config {
             None
         };
         let yield_stress = opt_positive("model.yield_stress", self.model.yield_stress)?;
+        let beam_zeta = match self.model.damping_ratio {
+            None => 0.0,
+            Some(z) if z.is_finite() && z >= 0.0 => z,
+            Some(z) => return Err(invalid("model.damping_ratio", z, "must be a finite ratio ≥ 0")),
+        };
         let k = opt_positive("model.spring_constant", self.model.spring_constant)?.unwrap_or(3f64.sqrt() / 2.0 * y * h);
         let kappa_mat = y * h * h * h / (12.0 * (1.0 - 1.0 / 9.0));
         let kh =
@@ -944,12 +960,15 @@ impl Config {
         // from an alternating out-of-plane mode; contacts: six neighbours).
         // Beams: the kernel's Gershgorin bound on an interior node (a small
         // hexagonal patch has the same interior rows as any sheet).
+        let mut beam_rate = 0.0;
         let (omega, inertia, kappa) = if let Some(name) = &section_name {
             let sec = crate::forces::beam::section_by_name(name, a, h).unwrap();
             let p = crate::forces::beam::params(a, h, y, poisson, sec, yield_stress, mass);
             let patch = crate::beam::lattice::hexagon(3, a);
             let x: Vec<glam::DVec3> = patch.x.iter().map(|p| glam::DVec3::from_array(*p)).collect();
-            let term = crate::forces::beam::BeamTerm::new(&x, &patch.edges, p);
+            let mut term = crate::forces::beam::BeamTerm::new(&x, &[], &patch.edges, p);
+            term.set_damping_ratio(beam_zeta);
+            beam_rate = term.max_damping_rate();
             let wb = 2.0 / term.stable_time_step();
             let kappa_b = sec.lattice_bending_modulus(a, y, poisson);
             ((wb * wb + (kc_node + kw) / mass).sqrt(), term.inertia, kappa_b)
@@ -1132,6 +1151,8 @@ impl Config {
             model: self.model.kind.clone(),
             beam_section: section_name,
             yield_stress,
+            beam_damping_ratio: beam_zeta,
+            beam_damping_max_rate: beam_rate,
             poisson_ratio: poisson,
             rotational_inertia: inertia,
             contact_stiffness: kc,

@@ -268,7 +268,30 @@ impl Observer {
             fields.push(vtk::Field::Scalar("plastic_strain", strain));
             fields.push(vtk::Field::Scalar("plastic_work", work));
         }
-        let doc = vtk::vtu(&s.x, &s.topo.triangles, &fields);
+        // Beam model: the node orientations q = [w, x, y, z] (body z = sheet
+        // normal) and angular velocities, and the per-beam plastic rest
+        // state (FieldData, beams in the kernel's order), which the beam
+        // energy needs besides the positions (`crumple analyze`).
+        let q_flat: Vec<f64> = s
+            .beam
+            .as_ref()
+            .map(|b| b.q.iter().flatten().copied().collect())
+            .unwrap_or_default();
+        let plastic_state: Vec<f64> = s
+            .beam
+            .as_ref()
+            .map(|b| b.sheet.plastic_state().iter().flatten().copied().collect())
+            .unwrap_or_default();
+        if let Some(b) = &s.beam {
+            fields.push(vtk::Field::Components("orientation", 4, &q_flat));
+            fields.push(vtk::Field::Vector("angular_velocity", &b.w));
+        }
+        let field_data: Vec<(&str, usize, &[f64])> = if plastic_state.is_empty() {
+            Vec::new()
+        } else {
+            vec![("beam_plastic_state", 6, &plastic_state)]
+        };
+        let doc = vtk::vtu_with_field_data(&s.x, &s.topo.triangles, &fields, &field_data);
         let path = self.dir.join(&name);
         output::write_atomic(&path, doc.as_bytes()).map_err(io(&path))?;
         self.pvd.push((s.time, name));
@@ -772,6 +795,17 @@ pub fn check_report(cfg: &Config, d: &Derived) -> String {
         "damping γ",
         format!("{:.6e} 1/s (γΔt = {:.2e})", d.damping, d.damping * d.time_step),
     );
+    if d.beam_damping_ratio > 0.0 {
+        line(
+            "beam per-DOF damping",
+            format!(
+                "ζ = {}, C = 2ζ√(M K_diag): rates up to {:.6e} 1/s on an interior node (γΔt = {:.2e}), added to γ",
+                d.beam_damping_ratio,
+                d.beam_damping_max_rate,
+                d.beam_damping_max_rate * d.time_step
+            ),
+        );
+    }
     line(
         "shell R0 → R_final",
         format!("{:.6e} m → {:.6e} m", d.initial_radius, d.final_radius),

@@ -68,7 +68,14 @@ pub fn build(cfg: &Config, d: &Derived) -> Simulation {
             d.yield_stress,
             d.node_mass,
         );
-        BeamTerm::new(&x0, &topo.edges, p)
+        // Rest state and node frames from the reference shape x0 (flat or
+        // curved); a folded start turns the frames to the folded positions.
+        let mut b = BeamTerm::new(&x0, &topo.triangles, &topo.edges, p);
+        if d.fold.is_some() {
+            b.orient_to(&x0, &x, &topo.triangles);
+        }
+        b.set_damping_ratio(d.beam_damping_ratio);
+        b
     });
     let elastic: Vec<Box<dyn ForceTerm>> = if beam.is_some() {
         Vec::new()

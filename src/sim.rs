@@ -84,22 +84,91 @@ pub enum BlowUp {
 
 /// The friction (and, with a bath, noise) of one O half step, the same
 /// for every node: decay c = e^{−γΔt/2}, noise amplitude √((1 − c²)k_BT/m)
-/// and the noise stream key.
+/// and the noise stream key. `offset` shifts the node index of the noise
+/// stream (0 for translations, N for rotations).
 #[derive(Clone, Copy)]
 struct HalfStepBath {
     decay: f64,
     noise: Option<(crate::thermostat::Thermostat, u64, f64)>,
+    offset: usize,
 }
 
-impl HalfStepBath {
-    /// O half step on one node's velocity.
+/// One O half step (friction and noise) on the velocity of a node.
+trait OStep: Sync {
+    /// The O half step on velocity `v` of node `i`.
+    fn apply(&self, v: DVec3, i: usize) -> DVec3;
+}
+
+impl OStep for HalfStepBath {
     #[inline(always)]
-    fn apply(&self, v: DVec3, node: usize) -> DVec3 {
+    fn apply(&self, v: DVec3, i: usize) -> DVec3 {
         let mut out = v * self.decay;
         if let Some((t, key, sigma)) = &self.noise {
-            out += DVec3::from_array(t.xi(*key, node)) * *sigma;
+            out += DVec3::from_array(t.xi(*key, self.offset + i)) * *sigma;
         }
         out
+    }
+}
+
+/// The O half step of a beam sheet with per-DOF damping (`model.damping_ratio`):
+/// per node, the velocity's components along the node's body axes (from its
+/// orientation q) decay with their own rates, `c_d = e^{−(γ_u + γ_d)Δt/2}`,
+/// and receive noise `√(1 − c_d²) √(k_BT/M) ξ_d` (ξ along the body axes).
+/// Exact for each component, so the kinetic energy it removes is booked
+/// exactly, as for the uniform step.
+struct DofBath<'a> {
+    /// The orientations (read only here; a raw pointer because the
+    /// rotational pass writes q[i] after its O steps on node i).
+    q: SharedMut<bm::Quat>,
+    coef: &'a [[f64; 12]],
+    /// 0: translations, 6: rotations.
+    block: usize,
+    offset: usize,
+    /// Thermostat, key and √(k_BT/M).
+    noise: Option<(crate::thermostat::Thermostat, u64, f64)>,
+}
+
+impl OStep for DofBath<'_> {
+    #[inline(always)]
+    fn apply(&self, v: DVec3, i: usize) -> DVec3 {
+        // SAFETY: i < N = the length of q (asserted in `dof_bath`); q[i] is
+        // written only by the thread that handles node i, after this read.
+        let qi = unsafe { *self.q.0.add(i) };
+        let r = bm::qmatrix(qi).map(DVec3::from_array);
+        let c = &self.coef[i][self.block..self.block + 6];
+        let mut b = [r[0].dot(v) * c[0], r[1].dot(v) * c[1], r[2].dot(v) * c[2]];
+        if let Some((t, key, s)) = &self.noise {
+            let xi = t.xi(*key, self.offset + i);
+            for d in 0..3 {
+                b[d] += c[3 + d] * *s * xi[d];
+            }
+        }
+        r[0] * b[0] + r[1] * b[1] + r[2] * b[2]
+    }
+}
+
+/// The per-DOF O half step `half` of the step that starts at `step`, on the
+/// translations (`rot = false`, mass `mass`) or rotations (inertia
+/// `inertia`) of a beam sheet with orientations `q` (N of them) and
+/// prepared coefficients `coef`.
+#[allow(clippy::too_many_arguments)]
+fn dof_bath(
+    q: SharedMut<bm::Quat>,
+    coef: &[[f64; 12]],
+    n: usize,
+    thermostat: Option<crate::thermostat::Thermostat>,
+    step: u64,
+    half: u64,
+    rot: bool,
+    inertia: f64,
+) -> DofBath<'_> {
+    assert_eq!(coef.len(), n);
+    DofBath {
+        q,
+        coef,
+        block: if rot { 6 } else { 0 },
+        offset: if rot { n } else { 0 },
+        noise: thermostat.map(|t| (t, t.key(step, half), (t.kt(step) / inertia).sqrt())),
     }
 }
 
@@ -107,11 +176,127 @@ impl HalfStepBath {
 /// |v|² (for the dissipation books). One function for the fused and the
 /// separate (`sync`) path, so both give the same bits.
 #[inline(always)]
-fn close_half_step(v: &mut DVec3, f: DVec3, kick: f64, bath: &HalfStepBath, node: usize) -> f64 {
+fn close_half_step<B: OStep>(v: &mut DVec3, f: DVec3, kick: f64, bath: &B, node: usize) -> f64 {
     let vv = *v + f * kick;
     let v2 = vv.length_squared();
     *v = bath.apply(vv, node);
     v2 - v.length_squared()
+}
+
+/// The translational pass of a step: [closing B O of the previous step if
+/// `pending`], O(Δt/2) B(Δt/2) A(Δt), forces zeroed. Returns [dissipated
+/// (pending half), dissipated, max squared displacement, max squared
+/// displacement since the contact-list build].
+#[allow(clippy::too_many_arguments)]
+fn drift_pass<B: OStep>(
+    n: usize,
+    scratch: &mut [[f64; 4]],
+    (x, v, f): (SharedMut<DVec3>, SharedMut<DVec3>, SharedMut<DVec3>),
+    xb: Option<SharedMut<DVec3>>,
+    pending: bool,
+    bath_b: &B,
+    bath_a: &B,
+    kick: f64,
+    dt: f64,
+    half_m: f64,
+) -> [f64; 4] {
+    par::chunked_reduce(
+        n,
+        scratch,
+        [0.0, 0.0, 0.0, 0.0],
+        |a, b| [a[0] + b[0], a[1] + b[1], a[2].max(b[2]), a[3].max(b[3])],
+        |r| {
+            let (mut db, mut d, mut m, mut mb) = (0.0, 0.0, 0.0f64, 0.0f64);
+            for i in r {
+                // SAFETY: node i belongs to this chunk only.
+                let (xi, vi, fi) = unsafe { (x.get(i), v.get(i), f.get(i)) };
+                if pending {
+                    db += close_half_step(vi, *fi, kick, bath_b, i);
+                }
+                let v2 = vi.length_squared();
+                let mut vv = bath_a.apply(*vi, i);
+                d += v2 - vv.length_squared();
+                vv += *fi * kick;
+                *fi = DVec3::ZERO;
+                let dx = vv * dt;
+                m = m.max(dx.length_squared());
+                *xi += dx;
+                *vi = vv;
+                if let Some(xb) = &xb {
+                    // SAFETY: read-only; the build positions are not
+                    // written during this pass.
+                    mb = mb.max((*xi - unsafe { *xb.get(i) }).length_squared());
+                }
+            }
+            [db * half_m, d * half_m, m, mb]
+        },
+    )
+}
+
+/// The rotational pass: [closing B O if `pending`], O(Δt/2) B(Δt/2) on ω
+/// and the drift q ← normalize(exp(ωΔt) q); zeroes the moments. The
+/// orientations are read by the O steps (per-DOF damping) before they are
+/// updated, node by node.
+#[allow(clippy::too_many_arguments)]
+fn rotate_pass<B: OStep>(
+    n: usize,
+    scratch: &mut [[f64; 4]],
+    (w, m, q): (SharedMut<DVec3>, SharedMut<DVec3>, SharedMut<bm::Quat>),
+    pending: bool,
+    bath_b: &B,
+    bath_a: &B,
+    kick: f64,
+    dt: f64,
+    half_i: f64,
+) -> [f64; 4] {
+    par::chunked_reduce(
+        n,
+        scratch,
+        [0.0; 4],
+        |a, b| [a[0] + b[0], a[1] + b[1], 0.0, 0.0],
+        |r| {
+            let (mut db, mut d) = (0.0, 0.0);
+            for i in r {
+                // SAFETY: node i belongs to this chunk only (the baths read
+                // q[i] only, before it is written below).
+                let (wi, mi) = unsafe { (w.get(i), m.get(i)) };
+                if pending {
+                    db += close_half_step(wi, *mi, kick, bath_b, i);
+                }
+                let w2 = wi.length_squared();
+                let mut ww = bath_a.apply(*wi, i);
+                d += w2 - ww.length_squared();
+                ww += *mi * kick;
+                *mi = DVec3::ZERO;
+                let th = ww * dt;
+                let qi = unsafe { q.get(i) };
+                *qi = bm::qnormalize(bm::qmul(bm::qexp(th.to_array()), *qi));
+                *wi = ww;
+            }
+            [db * half_i, d * half_i, 0.0, 0.0]
+        },
+    )
+}
+
+/// The closing B(Δt/2) O(Δt/2) on every node (the `sync` of a step);
+/// returns the energy removed, ½ M Σ (|v_before|² − |v_after|²).
+fn close_pass<B: OStep>(
+    n: usize,
+    scratch: &mut [f64],
+    v: SharedMut<DVec3>,
+    f: &[DVec3],
+    kick: f64,
+    bath: &B,
+    half_m: f64,
+) -> f64 {
+    par::chunked_sum(n, scratch, |r| {
+        let mut d = 0.0;
+        for i in r {
+            // SAFETY: disjoint chunks.
+            d += close_half_step(unsafe { v.get(i) }, f[i], kick, bath, i);
+        }
+        d * half_m
+    })
 }
 
 pub struct Simulation {
@@ -276,8 +461,6 @@ impl Simulation {
         let pending = std::mem::take(&mut self.pending);
         // The pending closing half step belongs to step − 1; the opening one
         // to this step.
-        let bath_b = self.half_step_bath(self.step.wrapping_sub(1), 1);
-        let bath_a = self.half_step_bath(self.step, 0);
         let kick = inv_m * hdt;
         // Positions at the last contact-list build: the displacement since
         // then is measured here instead of in a separate pass.
@@ -287,37 +470,40 @@ impl Simulation {
             .and_then(|c| c.build_positions())
             .map(|s| s.as_ptr());
         let xb = xb.map(SharedMut::new_ptr);
-        let [diss_b, diss, max_d2, max_b2] = par::chunked_reduce(
-            n,
-            &mut self.scratch,
-            [0.0, 0.0, 0.0, 0.0],
-            |a, b| [a[0] + b[0], a[1] + b[1], a[2].max(b[2]), a[3].max(b[3])],
-            |r| {
-                let (mut db, mut d, mut m, mut mb) = (0.0, 0.0, 0.0f64, 0.0f64);
-                for i in r {
-                    // SAFETY: node i belongs to this chunk only.
-                    let (xi, vi, fi) = unsafe { (x.get(i), v.get(i), f.get(i)) };
-                    if pending {
-                        db += close_half_step(vi, *fi, kick, &bath_b, i);
-                    }
-                    let v2 = vi.length_squared();
-                    let mut vv = bath_a.apply(*vi, i);
-                    d += v2 - vv.length_squared();
-                    vv += *fi * kick;
-                    *fi = DVec3::ZERO;
-                    let dx = vv * dt;
-                    m = m.max(dx.length_squared());
-                    *xi += dx;
-                    *vi = vv;
-                    if let Some(xb) = &xb {
-                        // SAFETY: read-only; the build positions are not
-                        // written during this pass.
-                        mb = mb.max((*xi - unsafe { *xb.get(i) }).length_squared());
-                    }
-                }
-                [db * half_m, d * half_m, m, mb]
-            },
-        );
+        let dof = self.prepare_dof_damping();
+        let [diss_b, diss, max_d2, max_b2] = if dof {
+            let b = self.beam.as_ref().unwrap();
+            let q = SharedMut::new_ptr(b.q.as_ptr());
+            let bath = |st: u64, half| dof_bath(q, &b.o_coef, n, self.thermostat, st, half, false, self.mass);
+            let (bath_b, bath_a) = (bath(self.step.wrapping_sub(1), 1), bath(self.step, 0));
+            drift_pass(
+                n,
+                &mut self.scratch,
+                (x, v, f),
+                xb,
+                pending,
+                &bath_b,
+                &bath_a,
+                kick,
+                dt,
+                half_m,
+            )
+        } else {
+            let bath_b = self.half_step_bath(self.step.wrapping_sub(1), 1);
+            let bath_a = self.half_step_bath(self.step, 0);
+            drift_pass(
+                n,
+                &mut self.scratch,
+                (x, v, f),
+                xb,
+                pending,
+                &bath_b,
+                &bath_a,
+                kick,
+                dt,
+                half_m,
+            )
+        };
         if pending {
             self.dissipated += diss_b;
         }
@@ -374,16 +560,18 @@ impl Simulation {
         let kick = (1.0 / self.mass) * (0.5 * self.dt);
         let half_m = 0.5 * self.mass;
         let n = self.v.len();
-        let bath = self.half_step_bath(self.step.wrapping_sub(1), 1);
+        let dof = self.prepare_dof_damping();
         let (v, f) = (SharedMut::new(&mut self.v), &self.f);
-        let diss = par::chunked_sum(n, &mut self.scratch1, |r| {
-            let mut d = 0.0;
-            for i in r {
-                // SAFETY: disjoint chunks.
-                d += close_half_step(unsafe { v.get(i) }, f[i], kick, &bath, i);
-            }
-            d * half_m
-        });
+        let diss = if dof {
+            let b = self.beam.as_ref().unwrap();
+            let q = SharedMut::new_ptr(b.q.as_ptr());
+            let st = self.step.wrapping_sub(1);
+            let bath = dof_bath(q, &b.o_coef, n, self.thermostat, st, 1, false, self.mass);
+            close_pass(n, &mut self.scratch1, v, f, kick, &bath, half_m)
+        } else {
+            let bath = self.half_step_bath(self.step.wrapping_sub(1), 1);
+            close_pass(n, &mut self.scratch1, v, f, kick, &bath, half_m)
+        };
         self.dissipated += diss;
         self.close_rotation();
     }
@@ -396,7 +584,24 @@ impl Simulation {
             let sigma = ((1.0 - decay * decay) * t.kt(step) / inertia).sqrt();
             (t, t.key(step, half), sigma)
         });
-        HalfStepBath { decay, noise }
+        HalfStepBath {
+            decay,
+            noise,
+            offset: self.nodes(),
+        }
+    }
+
+    /// With a beam sheet with per-DOF damping: make its O coefficients
+    /// current for this Δt and uniform rate, and return true.
+    fn prepare_dof_damping(&mut self) -> bool {
+        let (dt, g) = (self.dt, self.damping);
+        match self.beam.as_mut() {
+            Some(b) if b.has_dof_damping() => {
+                b.prepare_o_coef(dt, g);
+                true
+            }
+            _ => false,
+        }
     }
 
     /// The rotational part of a step: [closing B O of the previous step if
@@ -411,39 +616,33 @@ impl Simulation {
         let dt = self.dt;
         let kick = (1.0 / inertia) * (0.5 * dt);
         let half_i = 0.5 * inertia;
+        let dof = self.prepare_dof_damping();
         let bath_b = self.rot_bath(self.step.wrapping_sub(1), 1, inertia);
         let bath_a = self.rot_bath(self.step, 0, inertia);
+        let (step, therm) = (self.step, self.thermostat);
         let b = self.beam.as_mut().unwrap();
         let (w, m, q) = (
             SharedMut::new(&mut b.w),
             SharedMut::new(&mut b.m),
             SharedMut::new(&mut b.q),
         );
-        let [diss_b, diss, _, _] = par::chunked_reduce(
-            n,
-            &mut self.scratch,
-            [0.0; 4],
-            |a, b| [a[0] + b[0], a[1] + b[1], 0.0, 0.0],
-            |r| {
-                let (mut db, mut d) = (0.0, 0.0);
-                for i in r {
-                    // SAFETY: node i belongs to this chunk only.
-                    let (wi, mi, qi) = unsafe { (w.get(i), m.get(i), q.get(i)) };
-                    if pending {
-                        db += close_half_step(wi, *mi, kick, &bath_b, n + i);
-                    }
-                    let w2 = wi.length_squared();
-                    let mut ww = bath_a.apply(*wi, n + i);
-                    d += w2 - ww.length_squared();
-                    ww += *mi * kick;
-                    *mi = DVec3::ZERO;
-                    let th = ww * dt;
-                    *qi = bm::qnormalize(bm::qmul(bm::qexp(th.to_array()), *qi));
-                    *wi = ww;
-                }
-                [db * half_i, d * half_i, 0.0, 0.0]
-            },
-        );
+        let [diss_b, diss, _, _] = if dof {
+            let bath = |st: u64, half| dof_bath(q, &b.o_coef, n, therm, st, half, true, inertia);
+            let (db, da) = (bath(step.wrapping_sub(1), 1), bath(step, 0));
+            rotate_pass(n, &mut self.scratch, (w, m, q), pending, &db, &da, kick, dt, half_i)
+        } else {
+            rotate_pass(
+                n,
+                &mut self.scratch,
+                (w, m, q),
+                pending,
+                &bath_b,
+                &bath_a,
+                kick,
+                dt,
+                half_i,
+            )
+        };
         if pending {
             self.dissipated += diss_b;
         }
@@ -458,17 +657,18 @@ impl Simulation {
         let n = self.nodes();
         let kick = (1.0 / inertia) * (0.5 * self.dt);
         let half_i = 0.5 * inertia;
+        let dof = self.prepare_dof_damping();
         let bath = self.rot_bath(self.step.wrapping_sub(1), 1, inertia);
+        let (step, therm) = (self.step.wrapping_sub(1), self.thermostat);
         let b = self.beam.as_mut().unwrap();
+        let q = SharedMut::new_ptr(b.q.as_ptr());
         let (w, m) = (SharedMut::new(&mut b.w), &b.m);
-        let diss = par::chunked_sum(n, &mut self.scratch1, |r| {
-            let mut d = 0.0;
-            for i in r {
-                // SAFETY: disjoint chunks.
-                d += close_half_step(unsafe { w.get(i) }, m[i], kick, &bath, n + i);
-            }
-            d * half_i
-        });
+        let diss = if dof {
+            let bath = dof_bath(q, &b.o_coef, n, therm, step, 1, true, inertia);
+            close_pass(n, &mut self.scratch1, w, m, kick, &bath, half_i)
+        } else {
+            close_pass(n, &mut self.scratch1, w, m, kick, &bath, half_i)
+        };
         self.dissipated += diss;
     }
 
@@ -480,7 +680,11 @@ impl Simulation {
             let sigma = ((1.0 - decay * decay) * t.kt(step) / self.mass).sqrt();
             (t, t.key(step, half), sigma)
         });
-        HalfStepBath { decay, noise }
+        HalfStepBath {
+            decay,
+            noise,
+            offset: 0,
+        }
     }
 
     /// Whether `v` is at the full step (see [`Simulation::sync`]).

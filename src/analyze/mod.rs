@@ -16,7 +16,9 @@ mod report;
 pub mod stage;
 mod sweep;
 
-pub use report::{SnapshotResult, analyze_snapshot};
+pub use report::{
+    BeamSnapshot, SnapshotResult, analyze_snapshot, analyze_snapshot_with_energies, node_energy_split, set_beam_state,
+};
 pub use sweep::{SweepRow, gather_sweep};
 
 use std::path::{Path, PathBuf};

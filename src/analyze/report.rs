@@ -105,8 +105,53 @@ pub struct SnapshotResult {
     pub radius_of_gyration: f64,
 }
 
+/// Per-node (stretching, bending) elastic energies (J) of positions `x` with
+/// the force terms of `sim`: the Seung terms, or the beam sheet at its
+/// current orientations and plastic rest state (set them first, e.g. from a
+/// snapshot with [`set_beam_state`]).
+pub fn node_energy_split(sim: &Simulation, x: &[DVec3]) -> (Vec<f64>, Vec<f64>) {
+    let (mut s, mut b) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+    for term in &sim.elastic {
+        term.node_energies_split(x, &mut s, &mut b);
+    }
+    if let Some(beam) = &sim.beam {
+        let (bs, bb) = beam.node_energies(x);
+        for (k, (p, q)) in bs.iter().zip(&bb).enumerate() {
+            s[k] += p;
+            b[k] += q;
+        }
+    }
+    (s, b)
+}
+
+/// The beam state a snapshot stores besides the positions.
+#[derive(Clone, Debug)]
+pub enum BeamSnapshot {
+    /// Orientations q = [w, x, y, z] and (plastic sheets) the per-beam plastic rest state.
+    State {
+        q: Vec<[f64; 4]>,
+        plastic: Option<Vec<f64>>,
+    },
+    /// An older beam snapshot without orientations: its own per-node
+    /// energies (stored densities × reference areas, J).
+    Stored { stretching: Vec<f64>, bending: Vec<f64> },
+}
+
+/// Put a snapshot's orientations and plastic rest state into `sim`'s beam sheet.
+pub fn set_beam_state(sim: &mut Simulation, q: &[[f64; 4]], plastic: Option<&[f64]>) {
+    if let Some(b) = sim.beam.as_mut() {
+        b.q.copy_from_slice(q);
+        if let Some(p) = plastic {
+            for (k, st) in b.sheet.plastic_state_mut().iter_mut().enumerate() {
+                st.copy_from_slice(&p[6 * k..6 * k + 6]);
+            }
+        }
+    }
+}
+
 /// Analyses one sheet state: positions `x` of the mesh of `sim` (its
-/// reference, triangles and elastic terms), a sheet of linear size `l`.
+/// reference, triangles and elastic terms, or its beam sheet in its
+/// current state), a sheet of linear size `l`.
 pub fn analyze_snapshot(
     sim: &Simulation,
     x: &[DVec3],
@@ -115,8 +160,24 @@ pub fn analyze_snapshot(
     orientation_deg: f64,
     opts: &AnalyzeOptions,
 ) -> SnapshotResult {
+    let (s, b) = node_energy_split(sim, x);
+    analyze_snapshot_with_energies(sim, x, s, b, l, a, orientation_deg, opts)
+}
+
+/// [`analyze_snapshot`] with the per-node (stretching, bending) energies given (J).
+#[allow(clippy::too_many_arguments)]
+pub fn analyze_snapshot_with_energies(
+    sim: &Simulation,
+    x: &[DVec3],
+    stretching: Vec<f64>,
+    bending: Vec<f64>,
+    l: f64,
+    a: f64,
+    orientation_deg: f64,
+    opts: &AnalyzeOptions,
+) -> SnapshotResult {
     let tri = &sim.topo.triangles;
-    let fields = NodeFields::compute(x, &sim.x0, tri, &sim.elastic);
+    let fields = NodeFields::from_node_energies(x, &sim.x0, tri, stretching, bending);
     let reference = arrays(&sim.x0);
     let filled = fill_nan_from_neighbors(&fields.mean_curvature, tri, 3);
     let params = FacetParams {
@@ -200,8 +261,75 @@ fn area_quantile(e: &[f64], areas: &[f64], q: f64) -> f64 {
     f64::NAN
 }
 
-/// Reads a snapshot and checks it belongs to the run's mesh.
-fn load_snapshot(path: &Path, sim: &Simulation) -> Result<(Vtu, Vec<DVec3>), AnalyzeError> {
+/// Reads a snapshot and checks it belongs to the run's mesh; for a beam
+/// run also its beam state.
+fn load_snapshot(path: &Path, sim: &Simulation) -> Result<(Vtu, Vec<DVec3>, Option<BeamSnapshot>), AnalyzeError> {
+    let (v, x) = load_positions(path, sim)?;
+    let Some(b) = &sim.beam else {
+        return Ok((v, x, None));
+    };
+    let n = sim.nodes();
+    let beam = match v.components("orientation", 4) {
+        Some(q) => {
+            let q: Vec<[f64; 4]> = q.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
+            if q.iter().flatten().any(|c| !c.is_finite()) {
+                return Err(input(format!("{}: non-finite orientations", path.display())));
+            }
+            let plastic = if b.sheet.is_plastic() {
+                let nb = b.sheet.beam_count();
+                match v.field("beam_plastic_state") {
+                    Some((6, p)) if p.len() == 6 * nb => Some(p.to_vec()),
+                    _ => {
+                        return Err(input(format!(
+                            "{}: a plastic beam-model snapshot without its beam_plastic_state ({nb} beams × 6)",
+                            path.display()
+                        )));
+                    }
+                }
+            } else {
+                None
+            };
+            BeamSnapshot::State { q, plastic }
+        }
+        None => {
+            // Older snapshots: the run's own energy densities (they were
+            // computed with the orientations), times the reference areas.
+            let area = crate::analysis::mesh::barycentric_areas(&arrays(&sim.x0), &sim.topo.triangles);
+            let get = |name: &str| -> Vec<f64> {
+                v.scalar(name)
+                    .map(|d| d.iter().zip(&area).map(|(e, a)| e * a).collect())
+                    .unwrap_or_else(|| vec![0.0; n])
+            };
+            eprintln!(
+                "warning: {}: beam-model snapshot without node orientations (older crumple); \
+                 energies taken from its stored densities",
+                path.display()
+            );
+            BeamSnapshot::Stored {
+                stretching: get("stretching_energy_density"),
+                bending: get("bending_energy_density"),
+            }
+        }
+    };
+    Ok((v, x, Some(beam)))
+}
+
+/// Per-node (stretching, bending) energies of a loaded snapshot: the
+/// force terms of `sim` at `x` (a beam sheet after taking the snapshot's
+/// orientations and plastic state), or a beam snapshot's stored energies.
+fn snapshot_energies(sim: &mut Simulation, x: &[DVec3], beam: Option<&BeamSnapshot>) -> (Vec<f64>, Vec<f64>) {
+    match beam {
+        Some(BeamSnapshot::State { q, plastic }) => {
+            set_beam_state(sim, q, plastic.as_deref());
+            node_energy_split(sim, x)
+        }
+        Some(BeamSnapshot::Stored { stretching, bending }) => (stretching.clone(), bending.clone()),
+        None => node_energy_split(sim, x),
+    }
+}
+
+/// Reads a snapshot's positions and checks it belongs to the run's mesh.
+fn load_positions(path: &Path, sim: &Simulation) -> Result<(Vtu, Vec<DVec3>), AnalyzeError> {
     let v = read_vtu(path).map_err(input)?;
     if v.points.len() != sim.nodes() || v.triangles != sim.topo.triangles {
         return Err(input(format!(
@@ -944,7 +1072,7 @@ fn weighted_mean(v: &[f64], w: &[f64]) -> f64 {
 /// The characteristic facet size over every snapshot (fig. 4.6a).
 fn snapshot_series(
     run: &RunFolder,
-    sim: &Simulation,
+    sim: &mut Simulation,
     ts: Option<&Series1>,
     opts: &AnalyzeOptions,
     st: &mut Staging,
@@ -959,13 +1087,10 @@ fn snapshot_series(
     let (mut rr, mut xs) = (Vec::new(), Vec::new());
     for (t, f) in &run.snapshots {
         let p = run.dir.join(f);
-        let (_, x) = load_snapshot(&p, sim)?;
+        let (_, x, beam) = load_snapshot(&p, sim)?;
         let h = crate::analysis::curvature::mean_curvature(&arrays(&x), &sim.topo.triangles);
         let run_len = mean_run_length(&frame, &h, opts.threshold, &rows, false).mean;
-        let (mut s, mut b) = (vec![0.0; x.len()], vec![0.0; x.len()]);
-        for term in &sim.elastic {
-            term.node_energies_split(&x, &mut s, &mut b);
-        }
+        let (s, b) = snapshot_energies(sim, &x, beam.as_ref());
         let bs = b.iter().sum::<f64>() / s.iter().sum::<f64>();
         let rg = radius_of_gyration(&arrays(&x));
         let r = ts.map(|ts| interpolate(&ts.time, &ts.rr, *t)).unwrap_or(f64::NAN);
@@ -1028,10 +1153,13 @@ pub(super) fn analyze_run_folder(
     let run = RunFolder::open(dir)?;
     let snap = choose_snapshot(&run, file, opts)?;
     let ts = series_of(&run)?;
-    let sim = crate::setup::build(&run.cfg, &run.derived);
+    let mut sim = crate::setup::build(&run.cfg, &run.derived);
     // Read the snapshot before anything is staged (bad input writes nothing).
     let loaded = match &snap {
-        Some((p, t)) => Some((p.clone(), *t, load_snapshot(p, &sim)?.1)),
+        Some((p, t)) => {
+            let (_, x, beam) = load_snapshot(p, &sim)?;
+            Some((p.clone(), *t, x, beam))
+        }
         None => None,
     };
     let mut st = Staging::new(out)?;
@@ -1059,8 +1187,9 @@ pub(super) fn analyze_run_folder(
     summary.insert("timeseries".into(), series_json);
     let t_snap = Instant::now();
     match loaded {
-        Some((p, t, x)) => {
-            let r = analyze_snapshot(&sim, &x, l, a, run.cfg.sheet.orientation, opts);
+        Some((p, t, x, beam)) => {
+            let (es, eb) = snapshot_energies(&mut sim, &x, beam.as_ref());
+            let r = analyze_snapshot_with_energies(&sim, &x, es, eb, l, a, run.cfg.sheet.orientation, opts);
             let rr = match (&ts, t) {
                 (Some(ts), Some(t)) => interpolate(&ts.time, &ts.rr, t),
                 _ => f64::NAN,
@@ -1078,7 +1207,7 @@ pub(super) fn analyze_run_folder(
     }
     let snap_s = t_snap.elapsed().as_secs_f64();
     if opts.series && run.snapshots.len() > 1 {
-        let j = snapshot_series(&run, &sim, ts.as_ref(), opts, &mut st)?;
+        let j = snapshot_series(&run, &mut sim, ts.as_ref(), opts, &mut st)?;
         summary.insert("facet_size_series".into(), j);
     }
     summary.insert(

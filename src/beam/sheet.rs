@@ -703,6 +703,49 @@ impl BeamSheet {
         tot
     }
 
+    /// The rest axes `[e1, e2, e3]` of beam `k` (chord, in-plane normal,
+    /// sheet normal) in the body frames of its two nodes `[i, j]`.
+    pub fn rest_axes_body(&self, k: usize) -> [[Vec3; 3]; 2] {
+        let (a2i, a3i, a2j, a3j) = match &self.frames {
+            RestFrames::Planar(cs) => {
+                let [c, s] = cs[k];
+                let a2 = [-s, c, 0.0];
+                (a2, [0.0, 0.0, 1.0], a2, [0.0, 0.0, 1.0])
+            }
+            RestFrames::General(g) => (g[k][0], g[k][1], g[k][2], g[k][3]),
+        };
+        [[cross(a2i, a3i), a2i, a3i], [cross(a2j, a3j), a2j, a3j]]
+    }
+
+    /// Diagonal of the assembled rest-state stiffness matrix per node, in
+    /// the node's body axes: `[K_xx, K_yy, K_zz]` of its translations (N/m)
+    /// and of its rotations (N m/rad), each beam's local 12×12 matrix
+    /// ([`local_matrix`], = table 2.1) turned into the body frames of its
+    /// ends and the diagonals summed over the node's beams.
+    pub fn node_stiffness_diagonal(&self) -> Vec<[f64; 6]> {
+        let mut out = vec![[0.0; 6]; self.nodes];
+        for (k, b) in self.beams.iter().enumerate() {
+            let kk = local_matrix(self.beam_consts(k), false);
+            let axes = self.rest_axes_body(k);
+            for (end, &nd) in b.iter().enumerate() {
+                let a = &axes[end];
+                for blk in 0..2 {
+                    let off = 6 * end + 3 * blk;
+                    for d in 0..3 {
+                        let mut s = 0.0;
+                        for p in 0..3 {
+                            for r in 0..3 {
+                                s += a[p][d] * kk[off + p][off + r] * a[r][d];
+                            }
+                        }
+                        out[nd as usize][3 * blk + d] += s;
+                    }
+                }
+            }
+        }
+        out
+    }
+
     /// Gershgorin bounds `(ω_max, γ_max)` on the highest angular frequency
     /// (of M^{-1/2} K M^{-1/2}) and the highest damping rate (of
     /// M^{-1/2} C M^{-1/2}) of the rest-state lattice, with each beam's

@@ -10,6 +10,8 @@ use std::fmt::Write;
 pub enum Field<'a> {
     Scalar(&'a str, &'a [f64]),
     Vector(&'a str, &'a [DVec3]),
+    /// Any number of components per node, row-major (e.g. quaternions, 4).
+    Components(&'a str, usize, &'a [f64]),
 }
 
 fn data_array(out: &mut String, name: &str, ty: &str, comps: usize, bytes: &[u8]) {
@@ -29,9 +31,37 @@ fn f64_bytes(v: impl Iterator<Item = f64>) -> Vec<u8> {
 
 /// Serialise a triangulated sheet with per-node fields as a .vtu document.
 pub fn vtu(points: &[DVec3], triangles: &[[u32; 3]], fields: &[Field]) -> String {
+    vtu_with_field_data(points, triangles, fields, &[])
+}
+
+/// [`vtu`] with dataset-level arrays (VTK `FieldData`, not tied to nodes or
+/// cells): `(name, components, values)`, e.g. the beam model's per-beam
+/// plastic rest state.
+pub fn vtu_with_field_data(
+    points: &[DVec3],
+    triangles: &[[u32; 3]],
+    fields: &[Field],
+    field_data: &[(&str, usize, &[f64])],
+) -> String {
     let mut s = String::new();
     s.push_str("<?xml version=\"1.0\"?>\n");
     s.push_str("<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n");
+    if !field_data.is_empty() {
+        s.push_str("<FieldData>\n");
+        for (name, comps, v) in field_data {
+            let tuples = v.len() / comps.max(&1);
+            let mut payload = Vec::with_capacity(8 * v.len() + 8);
+            let bytes = f64_bytes(v.iter().copied());
+            payload.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
+            payload.extend_from_slice(&bytes);
+            let _ = writeln!(
+                s,
+                "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{comps}\" NumberOfTuples=\"{tuples}\" format=\"binary\">{}</DataArray>",
+                base64(&payload)
+            );
+        }
+        s.push_str("</FieldData>\n");
+    }
     let _ = writeln!(
         s,
         "<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
@@ -49,6 +79,9 @@ pub fn vtu(points: &[DVec3], triangles: &[[u32; 3]], fields: &[Field]) -> String
                 3,
                 &f64_bytes(v.iter().flat_map(|p| p.to_array())),
             ),
+            Field::Components(name, comps, v) => {
+                data_array(&mut s, name, "Float64", *comps, &f64_bytes(v.iter().copied()))
+            }
         }
     }
     s.push_str("</PointData>\n<Points>\n");

@@ -20,6 +20,8 @@ pub struct Vtu {
     pub triangles: Vec<[u32; 3]>,
     /// Point-data arrays: name, number of components, values (row-major).
     pub point_data: Vec<(String, usize, Vec<f64>)>,
+    /// Dataset-level arrays (`FieldData`): name, components, values.
+    pub field_data: Vec<(String, usize, Vec<f64>)>,
 }
 
 impl Vtu {
@@ -29,6 +31,22 @@ impl Vtu {
             .iter()
             .find(|(n, c, _)| n == name && *c == 1)
             .map(|(_, _, v)| v.as_slice())
+    }
+
+    /// A point array of `comps` components by name (row-major).
+    pub fn components(&self, name: &str, comps: usize) -> Option<&[f64]> {
+        self.point_data
+            .iter()
+            .find(|(n, c, _)| n == name && *c == comps)
+            .map(|(_, _, v)| v.as_slice())
+    }
+
+    /// A dataset-level (`FieldData`) array by name: components and values.
+    pub fn field(&self, name: &str) -> Option<(usize, &[f64])> {
+        self.field_data
+            .iter()
+            .find(|(n, _, _)| n == name)
+            .map(|(_, c, v)| (*c, v.as_slice()))
     }
 
     /// A three-component point array by name.
@@ -404,6 +422,7 @@ pub fn parse_vtu(bytes: &[u8]) -> Result<Vtu, String> {
                         }
                         vtu.point_data.push((name, comps, v));
                     }
+                    "FieldData" => vtu.field_data.push((name, comps, v)),
                     "Cells" => match name.as_str() {
                         "connectivity" => conn = Some(v),
                         "offsets" => offs = Some(v),
