@@ -238,3 +238,191 @@ max_steps = 1000000
     assert!((tr - 1.0).abs() < 0.03, "translational temperature {tr} T");
     assert!((rot - 1.0).abs() < 0.03, "rotational temperature {rot} T");
 }
+
+/// One free beam (nodes 0–1, along x; node 2 is a spectator with no beam)
+/// in the engine with the per-DOF damping C = 2ζ√(M K_diag): returns the
+/// simulation, the beam's constants and its node mass.
+fn single_beam(section: &str, zeta: f64, uniform: f64) -> (crumple::sim::Simulation, f64, f64) {
+    use crumple::forces::beam::{BeamTerm, params, section_by_name};
+    let (a, h, y) = (1e-4, 1e-4, 1e9);
+    let mass = 1000.0 * 0.5 * 3f64.sqrt() * a * a * h;
+    let x0 = vec![
+        glam::DVec3::ZERO,
+        glam::DVec3::new(a, 0.0, 0.0),
+        glam::DVec3::new(0.5 * a, 5.0 * a, 0.0),
+    ];
+    let topo = crumple::topology::Topology::build(3, &[[0, 1, 2]]).unwrap();
+    let p = params(a, h, y, 1.0 / 3.0, section_by_name(section, a, h).unwrap(), None, mass);
+    let mut b = BeamTerm::new(&x0, &[], &[[0, 1]], p);
+    b.set_damping_ratio(zeta);
+    let dt = 0.02 * b.stable_time_step();
+    let mut sim = crumple::sim::Simulation::new(topo, x0.clone(), x0, mass, dt, uniform, h, Vec::new(), None, None);
+    sim.set_beam(b);
+    (sim, dt, mass)
+}
+
+/// Log-amplitude decay rate and angular frequency of the oscillation
+/// `u(t_k)` (k·dt): peaks of |u| by parabolic interpolation, least-squares
+/// line through (t_peak, ln|u_peak|); frequency from the mean peak spacing.
+fn decay_and_frequency(u: &[f64], dt: f64) -> (f64, f64, usize) {
+    let mut peaks = Vec::new();
+    for k in 1..u.len() - 1 {
+        let (a, b, c) = (u[k - 1].abs(), u[k].abs(), u[k + 1].abs());
+        if b > a && b >= c {
+            let den = a - 2.0 * b + c;
+            let s = if den != 0.0 { 0.5 * (a - c) / den } else { 0.0 };
+            peaks.push(((k as f64 + s) * dt, (b - 0.25 * (a - c) * s).ln()));
+        }
+    }
+    let n = peaks.len() as f64;
+    let (mt, ml) = (
+        peaks.iter().map(|p| p.0).sum::<f64>() / n,
+        peaks.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let num: f64 = peaks.iter().map(|p| (p.0 - mt) * (p.1 - ml)).sum();
+    let den: f64 = peaks.iter().map(|p| (p.0 - mt).powi(2)).sum();
+    let spacing = (peaks.last().unwrap().0 - peaks[0].0) / (n - 1.0);
+    // |u| peaks twice per period.
+    (-num / den, std::f64::consts::PI / spacing, peaks.len())
+}
+
+/// Thesis §3.1: a single beam with the per-DOF damping oscillates
+/// (under-damped) and decays at the expected rate. For the axial mode the
+/// nodes' axial rate is γ = 2ζ√(k_a/m) (+ the uniform rate γ_u), so the
+/// amplitude decays as e^{−(γ + γ_u) t/2} with ω₀² = 2k_a/m: damping ratio
+/// ζ/√2 from the per-DOF part. Likewise the torsion mode with k_t and I.
+/// (With leapfrog and exact O steps the discrete decay per step is exactly
+/// e^{−(γ+γ_u)Δt/2}.)
+#[test]
+fn single_beam_per_dof_damping_is_underdamped_at_the_expected_rate() {
+    let (zeta, uniform) = (0.1, 2e4);
+    // Axial.
+    let (mut sim, dt, mass) = single_beam("isotropic_plate", zeta, uniform);
+    let ka = sim.beam.as_ref().unwrap().sheet.beam_consts(0).ka;
+    let l0 = 1e-4;
+    sim.x[1].x += 1e-3 * l0;
+    sim.compute_forces();
+    let w0 = (2.0 * ka / mass).sqrt();
+    let steps = (12.0 * std::f64::consts::TAU / w0 / dt) as usize;
+    let mut u = Vec::with_capacity(steps);
+    for _ in 0..steps {
+        sim.step().unwrap();
+        u.push((sim.x[1] - sim.x[0]).length() - l0);
+    }
+    let (rate, w, peaks) = decay_and_frequency(&u, dt);
+    let want = zeta * (ka / mass).sqrt() + 0.5 * uniform;
+    let wd = (w0 * w0 - want * want).sqrt();
+    eprintln!(
+        "axial: decay rate {rate:.6e} 1/s vs expected {want:.6e} (ratio {:.6}); ω {w:.6e} vs {wd:.6e} rad/s; {peaks} peaks",
+        rate / want
+    );
+    assert!(peaks >= 20, "not oscillating: {peaks} peaks");
+    assert!((rate / want - 1.0).abs() < 2e-3, "decay rate {rate} vs {want}");
+    assert!((w / wd - 1.0).abs() < 2e-3, "frequency {w} vs {wd}");
+    // Torsion (the thesis section has torsional stiffness).
+    let (mut sim, dt, _) = single_beam("thesis", zeta, 0.0);
+    let b = sim.beam.as_ref().unwrap();
+    let (kt, inertia) = (b.sheet.beam_consts(0).kt, b.inertia);
+    let th = 1e-3;
+    sim.beam.as_mut().unwrap().q[1] = crumple::beam::math::qexp([th, 0.0, 0.0]);
+    sim.compute_forces();
+    let w0 = (2.0 * kt / inertia).sqrt();
+    let steps = (12.0 * std::f64::consts::TAU / w0 / dt) as usize;
+    let twist = |s: &crumple::sim::Simulation| {
+        let q = &s.beam.as_ref().unwrap().q;
+        let y = |k: usize| crumple::beam::math::qaxis_y(q[k]);
+        let (a, b) = (y(0), y(1));
+        b[2].atan2(b[1]) - a[2].atan2(a[1])
+    };
+    let mut u = Vec::with_capacity(steps);
+    for _ in 0..steps {
+        sim.step().unwrap();
+        u.push(twist(&sim));
+    }
+    let (rate, w, peaks) = decay_and_frequency(&u, dt);
+    let want = zeta * (kt / inertia).sqrt();
+    let wd = (w0 * w0 - want * want).sqrt();
+    eprintln!(
+        "torsion: decay rate {rate:.6e} 1/s vs expected {want:.6e} (ratio {:.6}); ω {w:.6e} vs {wd:.6e} rad/s; {peaks} peaks",
+        rate / want
+    );
+    assert!(peaks >= 20, "not oscillating: {peaks} peaks");
+    assert!((rate / want - 1.0).abs() < 2e-3, "decay rate {rate} vs {want}");
+    assert!((w / wd - 1.0).abs() < 2e-3, "frequency {w} vs {wd}");
+    // ζ = 0 leaves the beam undamped (γ_u = 0): no decay.
+    let (mut sim, dt, _) = single_beam("isotropic_plate", 0.0, 0.0);
+    sim.x[1].x += 1e-3 * l0;
+    sim.compute_forces();
+    let mut u = Vec::new();
+    for _ in 0..steps {
+        sim.step().unwrap();
+        u.push((sim.x[1] - sim.x[0]).length() - l0);
+    }
+    let (rate, _, _) = decay_and_frequency(&u, dt);
+    assert!(rate.abs() < 1e-3 * want, "undamped beam decays at {rate}");
+}
+
+/// Per-DOF damping with a bath: a free beam sheet keeps the bath
+/// temperature in translation and rotation (the noise along each body axis
+/// matches its own friction). The thesis section, so that every rotation
+/// has stiffness and hence per-DOF friction (the isotropic_plate section's
+/// drilling rotation is a free rotor with only the uniform rate).
+#[test]
+fn per_dof_damped_beam_sheet_in_a_bath_has_the_bath_temperature() {
+    let cfg = Config::from_toml(
+        r#"
+[material]
+youngs_modulus = 1e9
+thickness = 1e-4
+density = 1000.0
+[sheet]
+shape = "hexagon"
+diagonal = 2.4e-3
+nodes_across = 25
+[model]
+kind = "beam"
+section = "thesis"
+damping_ratio = 0.3
+[contacts]
+kind = "none"
+[confinement]
+kind = "none"
+[integrator]
+damping = 1e3
+[thermostat]
+temperature = "0.1 kappa"
+seed = 11
+[output]
+snapshots = false
+[run]
+max_steps = 1000000
+"#,
+    )
+    .unwrap();
+    let d = cfg.derive().unwrap();
+    let kt = d.thermostat.unwrap().kt_start;
+    let mut sim = crumple::setup::build(&cfg, &d);
+    let n = sim.nodes() as f64;
+    for _ in 0..4000 {
+        sim.step().unwrap();
+    }
+    let (mut rot, mut tr, mut k) = (0.0, 0.0, 0.0);
+    for _ in 0..400 {
+        for _ in 0..10 {
+            sim.step().unwrap();
+        }
+        sim.sync();
+        rot += sim.rotational_kinetic_energy() / (1.5 * n * kt);
+        tr += sim.kinetic_temperature() / kt;
+        k += 1.0;
+    }
+    let (rot, tr) = (rot / k, tr / k);
+    eprintln!("per-DOF damped beam sheet: ⟨T_kin⟩/T = {tr:.4}, ½I⟨ω²⟩/(3/2 kT) = {rot:.4}");
+    assert!((tr - 1.0).abs() < 0.03, "translational temperature {tr} T");
+    assert!((rot - 1.0).abs() < 0.05, "rotational temperature {rot} T");
+}
+
+#[test]
+fn per_dof_damped_beam_sheet_crumples_balances_and_is_thread_count_independent() {
+    check("kind = \"beam\"\ndamping_ratio = 0.2", "dofdamped", false);
+}
