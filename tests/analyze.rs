@@ -501,3 +501,93 @@ fn bad_sweep_input_exits_2_and_writes_nothing() {
     expect_input_error(&["sweep", "--param", "sheet.seed=1", "--out"], &[&d, &cfg], "not empty");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Stretching and bending of the time-series row at `step`.
+fn timeseries_at(run: &Path, step: u64) -> (f64, f64) {
+    let (h, rows) = csv(&run.join("timeseries.csv"));
+    let steps = col(&h, &rows, "step");
+    let k = steps
+        .iter()
+        .position(|&s| s == step as f64)
+        .unwrap_or_else(|| panic!("no time-series row at step {step}"));
+    (col(&h, &rows, "stretching")[k], col(&h, &rows, "bending")[k])
+}
+
+/// `crumple analyze` of every snapshot of `run` (by `--step`): Σ eᵢAᵢ of
+/// the recomputed stretching and bending densities equals the time
+/// series' energies at that step. Returns the largest relative difference.
+fn analyzed_energies_match_the_time_series(run: &Path, tag: &str) -> f64 {
+    let pvd = crumple::output::vtu_read::read_pvd(&run.join("sheet.pvd")).unwrap();
+    assert!(pvd.len() >= 2);
+    let mut worst = 0.0f64;
+    for (_, f) in pvd.iter().skip(1) {
+        let step = crumple::analyze::input::snapshot_step(f).unwrap();
+        let out = tmp(&format!("{tag}-{step}"));
+        run_ok(
+            &[
+                "analyze",
+                "--size",
+                "200x200",
+                "--no-series",
+                "--step",
+                &step.to_string(),
+                "--out",
+            ],
+            &[&out, run],
+        );
+        let (h, rows) = csv(&out.join("nodes.csv"));
+        let area = col(&h, &rows, "area");
+        let sum = |name: &str| col(&h, &rows, name).iter().zip(&area).map(|(e, a)| e * a).sum::<f64>();
+        let (s, b) = (sum("stretching_energy_density"), sum("bending_energy_density"));
+        let (ts, tb) = timeseries_at(run, step);
+        let j: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
+        let e = &j["snapshot"]["energies"];
+        let (js, jb) = (e["stretching"].as_f64().unwrap(), e["bending"].as_f64().unwrap());
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+        let w = rel(s, ts).max(rel(b, tb)).max(rel(js, ts)).max(rel(jb, tb));
+        eprintln!("{tag} step {step}: S {s:.10e} vs {ts:.10e}, B {b:.10e} vs {tb:.10e} J (rel {w:.1e})");
+        assert!(
+            ts > 0.0 && tb > 0.0,
+            "no elastic energy in the time series at step {step}"
+        );
+        worst = worst.max(w);
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    worst
+}
+
+/// Beam-model snapshots carry the orientations (and, plastic, the per-beam
+/// plastic rest state), so `crumple analyze` recomputes the beam energies:
+/// they sum to the run's own stretching and bending at the snapshot's step;
+/// and the Seung run's are unchanged (also equal to its time series).
+#[test]
+fn analyze_recomputes_beam_and_seung_energies_that_sum_to_the_time_series() {
+    let d = tmp("beam-run");
+    let cfg = std::env::temp_dir().join(format!("crumple-analyze-{}-beam.toml", std::process::id()));
+    std::fs::write(&cfg, format!("{TINY}[model]\nkind = \"beam\"\nyield_stress = 2e6\n")).unwrap();
+    run_ok(&["--threads", "1", "run", "--quiet", "-o"], &[&d, &cfg]);
+    let pvd = crumple::output::vtu_read::read_pvd(&d.join("sheet.pvd")).unwrap();
+    let v = crumple::output::vtu_read::read_vtu(&d.join(&pvd.last().unwrap().1)).unwrap();
+    let q = v
+        .components("orientation", 4)
+        .expect("beam snapshot without orientations");
+    assert_eq!(q.len(), 4 * v.points.len());
+    assert!(q.chunks_exact(4).any(|c| c[0] != 1.0), "orientations never moved");
+    let (comps, p) = v
+        .field("beam_plastic_state")
+        .expect("plastic beam snapshot without its plastic state");
+    assert!(
+        comps == 6 && p.iter().any(|x| *x != 0.0),
+        "no plastic deformation in the test run"
+    );
+    let beam = analyzed_energies_match_the_time_series(&d, "beam");
+    let seung = analyzed_energies_match_the_time_series(tiny_run(), "seung");
+    eprintln!("largest relative difference: beam {beam:.1e}, Seung {seung:.1e}");
+    assert!(beam < 1e-9 && seung < 1e-9, "beam {beam}, Seung {seung}");
+    // A Seung snapshot stores no orientations.
+    let pvd = crumple::output::vtu_read::read_pvd(&tiny_run().join("sheet.pvd")).unwrap();
+    let v = crumple::output::vtu_read::read_vtu(&tiny_run().join(&pvd.last().unwrap().1)).unwrap();
+    assert!(v.components("orientation", 4).is_none() && v.field_data.is_empty());
+    let _ = std::fs::remove_dir_all(&d);
+}
