@@ -2,7 +2,9 @@
 //! full time step (integration, forces, contact-list maintenance) for
 //! square Seung sheets, with bonded forces alone and with node-sphere
 //! contacts in a crumpled state (Φ ≈ 0.3), on several thread counts; the
-//! `beam` case is the beam-element sheet with bonded forces alone.
+//! `beam` case is the beam-element sheet with bonded forces alone, and
+//! `beam_crumpled` the beam-element sheet with triangle contacts in a
+//! crumpled state (Φ ≈ 0.3) that the beam engine made.
 //!
 //! The crumpled states are made by the engine itself (a fast compression
 //! in a shrinking sphere) and cached under `target/bench-cache/`, so the
@@ -63,47 +65,69 @@ pub fn square_config(nodes: usize, contacts: &str, shrink: Option<f64>, stop_phi
     Config::from_toml(&text).expect("bench config")
 }
 
-fn cache_path(nodes: usize, kind: &str) -> PathBuf {
-    let tag = if kind == "spheres" {
-        String::new()
-    } else {
-        format!("_{kind}")
+fn cache_path(nodes: usize, kind: &str, beam: bool) -> PathBuf {
+    let tag = match (kind, beam) {
+        ("spheres", false) => String::new(),
+        (_, false) => format!("_{kind}"),
+        (_, true) => format!("_beam_{kind}"),
     };
     PathBuf::from("target/bench-cache").join(format!("crumpled_{nodes}{tag}_v4.bin"))
 }
 
-/// A sheet crumpled to Φ ≈ 0.3, from the cache or made now: positions and
-/// the shell (centre, radius) holding it.
-fn crumpled_positions(nodes: usize, kind: &str, quiet: bool) -> (Vec<DVec3>, DVec3, f64) {
-    let path = cache_path(nodes, kind);
+/// A crumpled state: positions, (beam model) orientations, the shell centre and radius.
+type Crumpled = (Vec<DVec3>, Option<Vec<[f64; 4]>>, DVec3, f64);
+
+/// The bench config of `nodes` with contacts `kind`, Seung or beam.
+fn case_config(nodes: usize, kind: &str, beam: bool, shrink: Option<f64>, stop_phi: Option<f64>) -> Config {
+    let mut cfg = square_config(nodes, kind, shrink, stop_phi);
+    if beam {
+        cfg.model.kind = "beam".into();
+    }
+    cfg
+}
+
+/// A sheet crumpled to Φ ≈ 0.3, from the cache or made now: positions,
+/// (beam model) orientations and the shell (centre, radius) holding it.
+fn crumpled_state(nodes: usize, kind: &str, beam: bool, quiet: bool) -> Crumpled {
+    let path = cache_path(nodes, kind, beam);
+    let per_node = if beam { 7 } else { 3 };
     if let Ok(bytes) = std::fs::read(&path) {
         let v: Vec<f64> = bytes
             .chunks_exact(8)
             .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
             .collect();
-        let n = square_config(nodes, kind, None, None)
+        let n = case_config(nodes, kind, beam, None, None)
             .derive()
             .map(|d| d.nodes)
             .unwrap_or(0);
-        if v.len() == 3 * n + 4 {
+        if v.len() == per_node * n + 4 {
             let pos: Vec<DVec3> = v[..3 * n]
                 .chunks_exact(3)
                 .map(|c| DVec3::new(c[0], c[1], c[2]))
                 .collect();
-            return (pos, DVec3::new(v[3 * n], v[3 * n + 1], v[3 * n + 2]), v[3 * n + 3]);
+            let q = beam.then(|| {
+                v[3 * n..7 * n]
+                    .chunks_exact(4)
+                    .map(|c| [c[0], c[1], c[2], c[3]])
+                    .collect()
+            });
+            let t = &v[per_node * n..];
+            return (pos, q, DVec3::new(t[0], t[1], t[2]), t[3]);
         }
     }
     // Shrink at 40% of the largest allowed speed (faster ones outrun large sheets).
-    let probe = square_config(nodes, kind, Some(1.0), Some(0.3))
+    let probe = case_config(nodes, kind, beam, Some(1.0), Some(0.3))
         .derive()
         .expect("bench config");
     let speed = 0.4 * crate::config::MAX_SHRINK_PER_STEP * 1e-4 / probe.time_step;
-    let cfg = square_config(nodes, kind, Some(speed), Some(0.3));
+    let cfg = case_config(nodes, kind, beam, Some(speed), Some(0.3));
     let d = cfg.derive().expect("bench config");
     if !quiet {
         eprintln!(
-            "bench: crumpling a {}-node sheet with {kind} contacts to Φ = 0.3 ({} steps, cached for next time)",
-            d.nodes, d.steps
+            "bench: crumpling a {}-node {} sheet with {kind} contacts to Φ = 0.3 ({} steps, cached for next time)",
+            d.nodes,
+            if beam { "beam" } else { "Seung" },
+            d.steps
         );
     }
     let mut sim = setup::build(&cfg, &d);
@@ -134,11 +158,15 @@ fn crumpled_positions(nodes: usize, kind: &str, quiet: bool) -> (Vec<DVec3>, DVe
     let shell = sim.confinement.as_ref().map(|c| c.save_state()).unwrap_or_default();
     let (center, radius) = (DVec3::new(shell[0], shell[1], shell[2]), shell[3]);
     let mut vals: Vec<f64> = sim.x.iter().flat_map(|p| p.to_array()).collect();
+    let q = sim.beam.as_ref().map(|b| b.q.clone());
+    if let Some(q) = &q {
+        vals.extend(q.iter().flatten());
+    }
     vals.extend_from_slice(&[center.x, center.y, center.z, radius]);
     let bytes: Vec<u8> = vals.iter().flat_map(|x| x.to_le_bytes()).collect();
     let _ = std::fs::create_dir_all(path.parent().unwrap());
     let _ = std::fs::write(&path, bytes);
-    (sim.x, center, radius)
+    (sim.x, q, center, radius)
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -190,23 +218,23 @@ fn time_case(sim: &mut Simulation, threads: usize, repeats: usize) -> (u64, Vec<
 pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases: &[String]) -> Vec<BenchRow> {
     let mut rows = Vec::new();
     for &nodes in sizes {
-        for case in ["bonded", "beam", "contacts", "triangles"] {
+        for case in ["bonded", "beam", "contacts", "triangles", "beam_crumpled"] {
             if !cases.iter().any(|c| c == case) {
                 continue;
             }
-            // "contacts": node spheres; "triangles": point–triangle and edge–edge.
+            // "contacts": node spheres; "triangles", "beam_crumpled":
+            // point–triangle and edge–edge.
             let kind = match case {
                 "contacts" => "spheres",
-                "triangles" => "triangles",
+                "triangles" | "beam_crumpled" => "triangles",
                 _ => "none",
             };
             let contacts = kind != "none";
-            let mut cfg = square_config(nodes, kind, contacts.then_some(0.0), None);
             // "beam": the beam-element sheet (isotropic_plate section),
-            // bonded forces only, flat, beside Seung's "bonded".
-            if case == "beam" {
-                cfg.model.kind = "beam".into();
-            }
+            // bonded forces only, flat, beside Seung's "bonded";
+            // "beam_crumpled": the beam sheet crumpled, beside "triangles".
+            let beam = case.starts_with("beam");
+            let cfg = case_config(nodes, kind, beam, contacts.then_some(0.0), None);
             // A shell that does not move keeps the crumpled state confined.
             let cfg = if contacts {
                 let mut c = cfg;
@@ -218,14 +246,17 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases:
             };
             let d = cfg.derive().expect("bench config");
             let start = if contacts {
-                Some(crumpled_positions(nodes, kind, false))
+                Some(crumpled_state(nodes, kind, beam, false))
             } else {
                 None
             };
             for &t in threads {
                 let mut sim = setup::build(&cfg, &d);
-                if let Some((x, center, radius)) = &start {
+                if let Some((x, q, center, radius)) = &start {
                     sim.x.clone_from(x);
+                    if let (Some(b), Some(q)) = (sim.beam.as_mut(), q) {
+                        b.q.clone_from(q);
+                    }
                     if let Some(c) = sim.confinement.as_mut() {
                         // The shell that holds the crumpled sheet at Φ = 0.3.
                         c.reset_sphere(*center, *radius);
@@ -273,7 +304,7 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases:
 fn format_row(r: &BenchRow) -> String {
     let pct = |x: Option<f64>| x.map(|v| format!("{:.0}%", 100.0 * v)).unwrap_or_else(|| "–".into());
     format!(
-        "| {:>7} | {:<9} | {:>7} | {:>9.3e} | {:>9.3e} – {:>9.3e} | {:>8.1} | {:>8.1} | {:>6.0} | {:>8.2} | {:>8.2} | {:>8.1} | {:>5} | {:>5} |",
+        "| {:>7} | {:<13} | {:>7} | {:>9.3e} | {:>9.3e} – {:>9.3e} | {:>8.1} | {:>8.1} | {:>6.0} | {:>8.2} | {:>8.2} | {:>8.1} | {:>5} | {:>5} |",
         r.nodes,
         r.case,
         r.threads,
@@ -293,8 +324,8 @@ fn format_row(r: &BenchRow) -> String {
 
 pub fn format_table(rows: &[BenchRow]) -> String {
     let mut s = String::from(
-        "| nodes   | case      | threads | median node-steps/s | range (min – max)     | ns/node-step | CPU ns/node-step | B/node | contacts/node | candidates/node | rebuilds/1000 steps | broad | narrow |\n\
-         |---------|-----------|---------|-----------|-------------------------|----------|----------|--------|----------|----------|----------|-------|-------|\n",
+        "| nodes   | case          | threads | median node-steps/s | range (min – max)     | ns/node-step | CPU ns/node-step | B/node | contacts/node | candidates/node | rebuilds/1000 steps | broad | narrow |\n\
+         |---------|---------------|---------|-----------|-------------------------|----------|----------|--------|----------|----------|----------|-------|-------|\n",
     );
     for r in rows {
         s.push_str(&format_row(r));
