@@ -426,3 +426,87 @@ max_steps = 1000000
 fn per_dof_damped_beam_sheet_crumples_balances_and_is_thread_count_independent() {
     check("kind = \"beam\"\ndamping_ratio = 0.2", "dofdamped", false);
 }
+
+/// A folded start (`sheet.fold`) with the beam model: the node frames follow
+/// the folded positions, so the legs (flat, one of them turned over) store
+/// no energy and the loop's interior nodes carry the bending energy density
+/// κ/(2R²) of the cylinder (the kinks where the loop meets the legs, which
+/// relax in the first steps, are left out).
+#[test]
+fn folded_beam_sheet_starts_with_the_loop_bending_energy() {
+    let (h, a): (f64, f64) = (1e-4, 0.5e-4);
+    let (across, r) = (61u64, 4.0 * h);
+    let side = a * (across - 1) as f64;
+    let cfg = Config::from_toml(&format!(
+        r#"
+[material]
+youngs_modulus = 1e9
+thickness = {h:e}
+density = 1000.0
+[sheet]
+shape = "square"
+side = {side:e}
+nodes_across = {across}
+perturbation = 0.0
+fold = {{ at = 0.5, separation = {h:e}, loop_radius = {r:e} }}
+[model]
+kind = "beam"
+[contacts]
+kind = "none"
+[confinement]
+kind = "none"
+[output]
+snapshots = false
+[run]
+max_steps = 10
+"#
+    ))
+    .unwrap();
+    let d = cfg.derive().unwrap();
+    let sim = crumple::setup::build(&cfg, &d);
+    let b = sim.beam.as_ref().unwrap();
+    let (es, eb) = b.node_energies(&sim.x);
+    let nu = 1.0 / 3.0;
+    let kappa = 1e9 * h.powi(3) / (12.0 * (1.0 - nu * nu));
+    let beta = (0.5 * h / r).asin();
+    let arc = r * (std::f64::consts::TAU - 2.0 * beta);
+    let (xlo, xhi) = sim
+        .x0
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, u), p| (l.min(p.x), u.max(p.x)));
+    let (ylo, yhi) = sim
+        .x0
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, u), p| (l.min(p.y), u.max(p.y)));
+    let xf = xlo + 0.5 * (xhi - xlo);
+    let cell = 0.5 * 3f64.sqrt() * a * a;
+    let want = 0.5 * kappa / (r * r) * cell;
+    let (mut loop_ratio, mut nl, mut leg_max, mut leg_s) = (0.0, 0, 0.0f64, 0.0f64);
+    for (i, p) in sim.x0.iter().enumerate() {
+        if p.y < ylo + 3.0 * a || p.y > yhi - 3.0 * a || p.x < xlo + 3.0 * a || p.x > xhi - 3.0 * a {
+            continue;
+        }
+        let s = p.x - xf;
+        if s > 3.0 * a && s < arc - 3.0 * a {
+            loop_ratio += eb[i] / want;
+            leg_s = leg_s.max(es[i] / want);
+            nl += 1;
+        } else if s < -3.0 * a || s > arc + 3.0 * a {
+            leg_max = leg_max.max((es[i] + eb[i]) / want);
+        }
+    }
+    let loop_ratio = loop_ratio / nl as f64;
+    eprintln!(
+        "folded beam sheet: loop interior ({nl} nodes) bending energy / (κ/(2R²) · cell) = {loop_ratio:.4}, \
+         its largest S / that {leg_s:.2e}; legs: largest energy / that {leg_max:.1e}; \
+         total B {:.4e} J, S {:.4e} J",
+        sim.energies.bending, sim.energies.stretching
+    );
+    assert!(nl > 50);
+    assert!(
+        (loop_ratio - 1.0).abs() < 0.03,
+        "loop bending energy ratio {loop_ratio}"
+    );
+    assert!(leg_s < 0.01, "stretching in the loop {leg_s}");
+    assert!(leg_max < 1e-9, "energy in the flat legs {leg_max}");
+}
