@@ -811,11 +811,13 @@ impl Simulation {
             + n;
         // Force terms keep their own copy of the connectivity and rest data.
         let terms = 16 * self.topo.edges.len() + 16 * self.topo.hinges.len();
-        // Beam sheet: q, ω, M and the kernel's node rotation matrices; per
-        // beam its nodes, rest frame and (plastic) rest state and history.
+        // Beam sheet: q, ω, M and the kernel's node rotation matrices (with
+        // per-DOF damping its rates and O coefficients); per beam its nodes,
+        // rest frame and (plastic) rest state and history.
         let beam = self.beam.as_ref().map_or(0, |b| {
             let per_beam = 8 + 16 + if b.sheet.is_plastic() { 64 } else { 0 };
-            n * (32 + 24 + 24 + 72) + b.sheet.beam_count() * per_beam
+            let damping = if b.has_dof_damping() { 48 + 96 } else { 0 };
+            n * (32 + 24 + 24 + 72 + damping) + b.sheet.beam_count() * per_beam
         });
         state + topo + terms + beam + self.contact.as_ref().map(|c| c.memory_bytes()).unwrap_or(0)
     }

@@ -94,9 +94,18 @@ fn plastic_beam_sheet_books_plastic_work_and_is_thread_count_independent() {
 
 #[test]
 fn plastic_beam_run_resumes_bit_identically_on_other_thread_counts() {
-    let p = std::env::temp_dir().join(format!("crumple-beam-resume-{}.toml", std::process::id()));
-    std::fs::write(&p, config("kind = \"beam\"\nyield_stress = 2e6", 20.0)).unwrap();
-    let full = tmpdir("full");
+    resumes_bit_identically("kind = \"beam\"\nyield_stress = 2e6", "plastic");
+}
+
+#[test]
+fn per_dof_damped_plastic_beam_run_resumes_bit_identically_on_other_thread_counts() {
+    resumes_bit_identically("kind = \"beam\"\nyield_stress = 2e6\ndamping_ratio = 0.2", "damped");
+}
+
+fn resumes_bit_identically(model: &str, tag: &str) {
+    let p = std::env::temp_dir().join(format!("crumple-beam-resume-{tag}-{}.toml", std::process::id()));
+    std::fs::write(&p, config(model, 20.0)).unwrap();
+    let full = tmpdir(&format!("full-{tag}"));
     let out = bin()
         .args(["run", "--quiet", p.to_str().unwrap(), "-o"])
         .arg(&full)
@@ -104,7 +113,7 @@ fn plastic_beam_run_resumes_bit_identically_on_other_thread_counts() {
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     for (t_run, t_resume, stop) in [("2", "1", "900"), ("1", "2", "1777")] {
-        let d = tmpdir(&format!("part-{stop}"));
+        let d = tmpdir(&format!("part-{tag}-{stop}"));
         let out = bin()
             .args([
                 "--threads",
