@@ -99,6 +99,18 @@ fn bad_configs_are_refused_with_the_key_and_exit_status_2() {
             "model.yield_stress",
         ),
         (
+            "damping-ratio",
+            "kind = \"seung\" ",
+            "kind = \"beam\"\ndamping_ratio = -0.1 ",
+            "model.damping_ratio",
+        ),
+        (
+            "damping-ratio-seung",
+            "kind = \"seung\" ",
+            "kind = \"seung\"\ndamping_ratio = 0.2 ",
+            "model.damping_ratio",
+        ),
+        (
             "fast",
             "shrink_speed = 1.0",
             "shrink_speed = 1000.0",
