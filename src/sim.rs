@@ -2,8 +2,10 @@
 //! energy books.
 //!
 //! Run-loop order (one call to [`Simulation::step`], the "OBABO" splitting):
-//! 1. damping over half a step, integrated exactly: `v ← v e^{−γΔt/2}`; the
-//!    kinetic energy it removes is added to the dissipated energy;
+//! 1. damping over half a step, integrated exactly: `v ← v e^{−γΔt/2}` (a
+//!    beam sheet with per-DOF damping: per component along each node's body
+//!    axes, with its own rate); the kinetic energy it removes is added to
+//!    the dissipated energy;
 //! 2. half kick `v += F/m Δt/2`, drift `x += v Δt`;
 //! 3. the confinement advances to t + Δt;
 //! 4. contact lists are updated if needed; all forces are computed at the

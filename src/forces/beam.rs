@@ -5,7 +5,13 @@
 //!
 //! The kernel's own modal damping is off (ζ = 0): the engine's node damping
 //! (and bath) acts on v and ω with exact exponential O steps, so the energy
-//! books stay exact. Plastic work is booked as dissipation and separately.
+//! books stay exact; with `model.damping_ratio` those O steps also carry
+//! the thesis's per-DOF damping C = 2ζ√(M K_diag) along each node's body
+//! axes ([`BeamTerm::set_damping_ratio`]). Plastic work is booked as
+//! dissipation and separately.
+//!
+//! The rest state is the shape x0 given to [`BeamTerm::new`], flat or
+//! curved: node frames have body z along the surface normal.
 
 use crate::beam::math::{Quat, Vec3};
 use crate::beam::{BeamParams, BeamSheet, Plasticity, Section};
