@@ -171,47 +171,68 @@ pub fn run(o: &DconeOptions) -> Result<(Vec<DconeState>, Lattice, usize), Scenar
         stiffness: 10.0 * k,
     };
     let tools = Tools::new(vec![rim], vec![clamp], h, x0.len());
-    let mut x = x0.clone();
-    lattice::perturb_heights(&mut x, 1e-3 * a, 7);
+    // Start from the axisymmetric cone of the first push depth (slope ε
+    // down to the hub inside the rim, up outside): the stretching that
+    // makes it buckle into a d-cone relaxes fast.
+    let eps0 = o.eps[0];
+    let mut x: Vec<DVec3> = x0
+        .iter()
+        .map(|p| DVec3::new(p.x, p.y, eps0 * ((*p - push).truncate().length() - r)))
+        .collect();
+    lattice::perturb_heights(&mut x, 1e-2 * a, 7);
     let dt = 0.5 * lat.stable_time_step(10.0 * k);
     let mut sim = super::simulation(topo, x0, x, &lat, tools, None, dt, 0.0);
     let f_unit = lat.hinge_constant / a;
     let kappa = lat.bending_modulus;
     let mut out = Vec::new();
-    let states = super::quasi_static(&mut sim, &o.eps, o.tolerance * f_unit, 1_000_000, |s, q| {
-        let t = super::tools(s);
+    let mut prev_eps = eps0;
+    for &eps in &o.eps {
+        // Predictor: the small-ε d-cone is self-similar in ε, so the last
+        // shape with its heights scaled is close to the next equilibrium.
+        let scale = eps / prev_eps;
+        sim.x.iter_mut().for_each(|p| p.z *= scale);
+        prev_eps = eps;
+        super::tools_mut(&mut sim).set_time(eps);
+        sim.time = eps;
+        let q = super::relax(&mut sim, o.tolerance * f_unit, 2_000_000);
+        if !q.converged {
+            return Err(ScenarioError::Failed(format!(
+                "d-cone at ε = {eps}: the relaxation did not converge (residual {:.2e} K/a)",
+                q.max_force / f_unit
+            )));
+        }
+        let t = super::tools(&sim);
         let force = t.loads()[1].force.z;
         let reach = t.offset + tube;
         let centre = t.tools[0].position(t.time);
         let mut contact = vec![false; o.bins];
-        for p in &s.x {
-            let q = *p - centre;
-            let (dist, _) = t.tools[0].shape.distance(q);
-            if dist < reach {
-                let phi = q.y.atan2(q.x).rem_euclid(2.0 * PI);
+        for p in &sim.x {
+            let d = *p - centre;
+            if t.tools[0].shape.distance(d).0 < reach {
+                let phi = d.y.atan2(d.x).rem_euclid(2.0 * PI);
                 contact[((phi / (2.0 * PI) * o.bins as f64) as usize).min(o.bins - 1)] = true;
             }
         }
         let (w, c, n) = free_regions(&contact);
+        let en = sim.energies;
+        eprintln!(
+            "d-cone ε = {eps}: F R/κ = {:.4}, 2s_c = {:.1}°, {n} free region(s), {} FIRE iterations",
+            force * r / kappa,
+            w.to_degrees(),
+            q.iterations
+        );
         out.push(DconeState {
-            eps: q.time,
+            eps,
             force,
             force_scaled: force * r / kappa,
             free_width: w,
             folds: n,
             fold_azimuth: c,
-            stretching: q.stretching,
-            bending: q.bending,
+            stretching: en.stretching,
+            bending: en.bending,
             iterations: q.iterations,
             converged: q.converged,
         });
-    })?;
-    if let Some(bad) = states.iter().find(|s| !s.converged) {
-        return Err(ScenarioError::Failed(format!(
-            "d-cone at ε = {}: the relaxation did not converge (residual {:.2e} K/a)",
-            bad.time,
-            bad.max_force / f_unit
-        )));
     }
     let nodes = sim.nodes();
     Ok((out, lat, nodes))

@@ -78,6 +78,10 @@ impl ShellOptions {
 #[derive(Clone, Copy, Debug, serde::Serialize)]
 pub struct ShellSample {
     pub strain: f64,
+    /// Compressive force / (Y h²): the mean of the two plates' forces,
+    /// which cancels the viscous drag of the damping on the moving shell
+    /// (it adds to the top plate's force and subtracts from the base's).
+    pub force: f64,
     /// Force on the moving top plate / (Y h²).
     pub top: f64,
     /// Force on the fixed base plate / (Y h²).
@@ -99,7 +103,7 @@ pub struct ShellResult {
     pub kind: String,
     pub nodes: usize,
     pub size: f64,
-    /// Largest top-plate force / (Y h²), and the compression where it was.
+    /// Largest compressive force / (Y h²), and the compression where it was.
     pub peak_force: f64,
     pub peak_strain: f64,
     /// Theory peak / (Y h²): 3.85 (can, classical), 1.7 (box, thesis fig. 6.2).
@@ -262,10 +266,12 @@ pub fn run(o: &ShellOptions, mut snapshot: impl FnMut(f64, &[DVec3], &[[u32; 3]]
             let loads = t.loads();
             let en = sim.energies;
             let strain = (v * sim.time).min(travel) / height;
+            let (top, base) = (loads[0].force.z / yh2, -loads[1].force.z / yh2);
             samples.push(ShellSample {
                 strain,
-                top: loads[0].force.z / yh2,
-                base: -loads[1].force.z / yh2,
+                force: 0.5 * (top + base),
+                top,
+                base,
                 stretching: en.stretching,
                 bending: en.bending,
                 contact: en.contact,
@@ -287,18 +293,18 @@ pub fn run(o: &ShellOptions, mut snapshot: impl FnMut(f64, &[DVec3], &[[u32; 3]]
     let (peak_i, peak) = samples
         .iter()
         .enumerate()
-        .map(|(i, s)| (i, s.top))
+        .map(|(i, s)| (i, s.force))
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .unwrap();
     // Initial stiffness: fit over the first third of the rise to the peak,
     // after the plate has settled on the shell (F > 5 % of the peak).
     let rise: Vec<&ShellSample> = samples[..=peak_i]
         .iter()
-        .filter(|s| s.top > 0.05 * peak && s.top < 0.35 * peak)
+        .filter(|s| s.force > 0.05 * peak && s.force < 0.35 * peak)
         .collect();
     let stiffness = if rise.len() >= 3 {
         let xs: Vec<f64> = rise.iter().map(|s| s.wall_strain).collect();
-        let ys: Vec<f64> = rise.iter().map(|s| s.top * yh2).collect();
+        let ys: Vec<f64> = rise.iter().map(|s| s.force * yh2).collect();
         fit_line(&xs, &ys).0
     } else {
         f64::NAN
@@ -348,6 +354,7 @@ pub fn command(o: &ShellOptions, out: Option<&std::path::Path>, overwrite: bool)
         .map(|s| {
             vec![
                 s.strain,
+                s.force,
                 s.top,
                 s.base,
                 s.stretching,
@@ -366,6 +373,7 @@ pub fn command(o: &ShellOptions, out: Option<&std::path::Path>, overwrite: bool)
         csv(
             &[
                 "strain",
+                "force_over_yh2",
                 "force_top_over_yh2",
                 "force_base_over_yh2",
                 "stretching_J",
