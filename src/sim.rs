@@ -287,6 +287,16 @@ impl Simulation {
             .and_then(|c| c.build_positions())
             .map(|s| s.as_ptr());
         let xb = xb.map(SharedMut::new_ptr);
+        // Per-node displacements, for models that gate pairs with them.
+        let dbuf = if xb.is_some() {
+            self.contact
+                .as_mut()
+                .and_then(|c| c.node_displacements_mut())
+                .filter(|s| s.len() == n)
+                .map(SharedMut::new)
+        } else {
+            None
+        };
         let [diss_b, diss, max_d2, max_b2] = par::chunked_reduce(
             n,
             &mut self.scratch,
@@ -312,7 +322,12 @@ impl Simulation {
                     if let Some(xb) = &xb {
                         // SAFETY: read-only; the build positions are not
                         // written during this pass.
-                        mb = mb.max((*xi - unsafe { *xb.get(i) }).length_squared());
+                        let d2 = (*xi - unsafe { *xb.get(i) }).length_squared();
+                        mb = mb.max(d2);
+                        if let Some(dbuf) = &dbuf {
+                            // SAFETY: node i belongs to this chunk only.
+                            unsafe { *dbuf.get(i) = crate::contact::displacement_bound(d2) };
+                        }
                     }
                 }
                 [db * half_m, d * half_m, m, mb]

@@ -103,6 +103,26 @@ impl CellGrid {
         }
     }
 
+    /// Call `f(j, x_j)` for every node in the cells that overlap the box
+    /// [`lo`, `hi`], in cell order, with its position at the time the grid
+    /// was built. Every node inside the box is visited.
+    #[inline]
+    pub fn for_each_in_box(&self, lo: DVec3, hi: DVec3, mut f: impl FnMut(u32, DVec3)) {
+        let [a0, b0, c0] = self.coords(lo);
+        let [a1, b1, c1] = self.coords(hi);
+        let [nx, ny, _] = self.dims;
+        for cz in c0..=c1 {
+            for cy in b0..=b1 {
+                let row = (cz * ny + cy) * nx;
+                let s = self.cell_start[row + a0] as usize;
+                let e = self.cell_start[row + a1 + 1] as usize;
+                for (&j, &xj) in self.nodes[s..e].iter().zip(&self.pos[s..e]) {
+                    f(j, xj);
+                }
+            }
+        }
+    }
+
     pub fn memory_bytes(&self) -> usize {
         4 * (self.cell_start.capacity() + self.nodes.capacity() + self.cell_of.capacity()) + 24 * self.pos.capacity()
     }

@@ -21,6 +21,9 @@ pub struct ContactStats {
     pub contacts: u64,
     /// Number of list rebuilds so far.
     pub rebuilds: u64,
+    /// Of these, partial updates (only the pairs of the nodes that moved
+    /// most; counted since the model was made, not checkpointed).
+    pub partial_rebuilds: u64,
 }
 
 pub trait ContactModel: ForceTerm {
@@ -29,6 +32,13 @@ pub trait ContactModel: ForceTerm {
     /// Positions at the last list build, if the lists exist (the integrator
     /// measures the displacement since then in its own pass).
     fn build_positions(&self) -> Option<&[DVec3]> {
+        None
+    }
+    /// A buffer for each node's displacement since its list build position,
+    /// if the model uses them: the integrator fills it (with
+    /// [`displacement_bound`]) in the pass that measures the largest
+    /// displacement, just before `update_with_displacement`.
+    fn node_displacements_mut(&mut self) -> Option<&mut [f32]> {
         None
     }
     /// Like `update`, with the largest displacement since the last build
@@ -68,6 +78,13 @@ pub trait ContactModel: ForceTerm {
             Err("this contact model keeps no extra state".into())
         }
     }
+}
+
+/// An f32 upper bound of √`d2` (a displacement from its square), for the
+/// per-node displacement buffers: rounding can only make it larger.
+#[inline(always)]
+pub fn displacement_bound(d2: f64) -> f32 {
+    (d2 as f32).sqrt() * (1.0 + 4.0 * f32::EPSILON) + 1e-19
 }
 
 /// Test fixture shared by the contact models: a 1 × 0.5 sheet (a = 0.1)

@@ -60,6 +60,10 @@ use crate::topology::Topology;
 use glam::DVec3;
 use std::time::Instant;
 
+/// Cell size of the broad-phase grids, in units of the point–triangle
+/// cutoff (range + skin): the queries visit the cells overlapping a box.
+const GRID_CELL: f64 = 0.5;
+
 /// Width of the adhesion weights' taper in barycentric units.
 pub const TAPER: f64 = 0.15;
 
@@ -308,6 +312,9 @@ pub struct TriangleContacts {
     area: Vec<f64>,
     nbr_start: Vec<u32>,
     nbr: Vec<u32>,
+    /// Triangles by their first corner (CSR), for the queries from a node.
+    own_start: Vec<u32>,
+    own_tri: Vec<u32>,
     grid: CellGrid,
     /// Grid of the edge midpoints (edge–edge broad phase) and the midpoints.
     edge_grid: CellGrid,
@@ -328,6 +335,13 @@ pub struct TriangleContacts {
     /// Largest displacement since the build, set by `update*` for the next
     /// evaluation only (∞ otherwise: no gating).
     disp: f64,
+    /// Upper bounds of each node's displacement since the build
+    /// (`displacement_bound`), filled by the integrator or by `update`; used
+    /// by the next evaluation only, when `node_gate` is set.
+    node_disp: Vec<f32>,
+    /// `node_disp` was handed to the integrator for this step.
+    disp_filled: bool,
+    node_gate: bool,
     stats: ContactStats,
     adhesion_energy: f64,
     pending_dissipation: f64,
@@ -352,6 +366,24 @@ fn round_down(d: f64) -> f32 {
     }
 }
 
+/// Centroid, squared reach (bounding-sphere radius + `cut`, with a
+/// margin), unit normal and plane offset of triangle (a, b, c), for the
+/// conservative prefilters of the broad phase.
+#[inline]
+fn triangle_bounds(a: DVec3, b: DVec3, c: DVec3, cut: f64) -> (DVec3, f64, DVec3, f64) {
+    let cen = (a + b + c) / 3.0;
+    let rad = (a - cen).length().max((b - cen).length()).max((c - cen).length());
+    let reach = (rad + cut) * (1.0 + 1e-9);
+    let m = (b - a).cross(c - a);
+    let ml = m.length();
+    let (n, dn) = if ml > 0.0 {
+        (m / ml, (m / ml).dot(a))
+    } else {
+        (DVec3::ZERO, 0.0)
+    };
+    (cen, reach * reach, n, dn)
+}
+
 #[inline]
 fn sorted_contains(list: &[u32], j: u32) -> bool {
     list.contains(&j)
@@ -369,8 +401,23 @@ impl TriangleContacts {
                 area[i as usize] += ar / 3.0;
             }
         }
+        let mut own_start = vec![0u32; n + 1];
+        for t in &topo.triangles {
+            own_start[t[0] as usize + 1] += 1;
+        }
+        for i in 0..n {
+            own_start[i + 1] += own_start[i];
+        }
+        let mut own_tri = vec![0u32; topo.triangles.len()];
+        let mut fill = own_start.clone();
+        for (k, t) in topo.triangles.iter().enumerate() {
+            own_tri[fill[t[0] as usize] as usize] = k as u32;
+            fill[t[0] as usize] += 1;
+        }
         TriangleContacts {
             params,
+            own_start,
+            own_tri,
             triangles: topo.triangles.clone(),
             edges: topo.edges.clone(),
             area,
@@ -388,6 +435,9 @@ impl TriangleContacts {
             face_dist: Vec::new(),
             edge_dist: Vec::new(),
             disp: f64::INFINITY,
+            node_disp: vec![0.0; n],
+            disp_filled: false,
+            node_gate: false,
             stats: ContactStats::default(),
             adhesion_energy: 0.0,
             pending_dissipation: 0.0,
@@ -415,25 +465,161 @@ impl TriangleContacts {
             .any(|&i| g.iter().any(|&j| i == j || sorted_contains(self.neighbors(i), j)))
     }
 
-    /// Rebuild the candidate lists from scratch.
-    pub fn rebuild(&mut self, x: &[DVec3]) {
-        let t0 = Instant::now();
-        let prm = self.params;
-        let face_cut = prm.face_range() + prm.skin;
-        let edge_cut = prm.edge_range() + prm.skin;
-        // Longest edge now: bounds the reach from a centroid/midpoint.
-        let lmax = par::chunked_max(self.edges.len(), |r| {
+    /// Longest edge at positions `x`: bounds the reach from a centroid or
+    /// midpoint.
+    fn longest_edge(&self, x: &[DVec3]) -> f64 {
+        par::chunked_max(self.edges.len(), |r| {
             let mut m: f64 = 0.0;
             for e in &self.edges[r] {
                 m = m.max((x[e[0] as usize] - x[e[1] as usize]).length_squared());
             }
             m
         })
-        .sqrt();
-        // Adhesion: a projection within the taper lies at most TAPER·lmax
-        // outside T (the repulsion uses the closest point itself).
-        let taper = if prm.adhesion > 0.0 { TAPER * lmax } else { 0.0 };
-        self.grid.build(x, lmax + face_cut + taper);
+        .sqrt()
+    }
+
+    /// Append to `out` every node p (from `self.grid`, built on `x`) whose
+    /// distance to triangle t is below `cut`, as (p, distance rounded down),
+    /// in grid order. The prefilters are conservative with a margin, so the
+    /// result is exactly the set {p admissible: |p − T| < cut} computed by
+    /// `point_triangle`, whatever the grid.
+    fn triangle_candidates(&self, x: &[DVec3], t: usize, cut: f64, out: &mut Vec<(u32, f32)>) {
+        let tri = self.triangles[t];
+        let [a, b, c] = tri.map(|i| x[i as usize]);
+        let (cen, reach2, n, dn) = triangle_bounds(a, b, c, cut);
+        let plane = cut * (1.0 + 1e-9);
+        let grow = DVec3::splat(plane);
+        self.grid.for_each_in_box(a.min(b).min(c) - grow, a.max(b).max(c) + grow, |j, xj| {
+            if (n.dot(xj) - dn).abs() < plane && (xj - cen).length_squared() < reach2 && !self.face_excluded(j, tri) {
+                let (q, _) = point_triangle(xj, a, b, c);
+                let d2 = (xj - q).length_squared();
+                if d2 < cut * cut {
+                    out.push((j, round_down(d2.sqrt())));
+                }
+            }
+        });
+    }
+
+    /// Append to `out` every pair (p, t, distance) of node p with a triangle
+    /// t (`skip(t)` false) closer than `cut`: the same test as
+    /// `triangle_candidates`, found from p's side (`lmax`: the longest edge).
+    #[allow(clippy::too_many_arguments)]
+    fn node_candidates(
+        &self,
+        x: &[DVec3],
+        p: u32,
+        lmax: f64,
+        cut: f64,
+        skip: impl Fn(u32) -> bool,
+        out: &mut Vec<[u32; 3]>,
+    ) {
+        let xp = x[p as usize];
+        let plane = cut * (1.0 + 1e-9);
+        // Every corner of a triangle within `cut` of p is within cut + lmax
+        // of p, its first corner too.
+        let reach = (cut + lmax) * (1.0 + 1e-9);
+        let grow = DVec3::splat(reach);
+        self.grid.for_each_in_box(xp - grow, xp + grow, |j, xj| {
+            if (xj - xp).length_squared() >= reach * reach {
+                return;
+            }
+            let ju = j as usize;
+            for &t in &self.own_tri[self.own_start[ju] as usize..self.own_start[ju + 1] as usize] {
+                if skip(t) {
+                    continue;
+                }
+                let tri = self.triangles[t as usize];
+                let [a, b, c] = tri.map(|i| x[i as usize]);
+                let (cen, reach2, n, dn) = triangle_bounds(a, b, c, cut);
+                if (xp - cen).length_squared() < reach2
+                    && (n.dot(xp) - dn).abs() < plane
+                    && !self.face_excluded(p, tri)
+                {
+                    let (q, _) = point_triangle(xp, a, b, c);
+                    let d2 = (xp - q).length_squared();
+                    if d2 < cut * cut {
+                        out.push([p, t, round_down(d2.sqrt()).to_bits()]);
+                    }
+                }
+            }
+        });
+    }
+
+    /// Append to `out` every admissible edge pair of edge e with an edge g
+    /// (`accept(g)` true) closer than `cut`, as [min, max, distance], from
+    /// `self.edge_grid` (midpoints `mids` of `x`, cells of at least lmax +
+    /// cut). The segment test runs with the lower-indexed edge first, so
+    /// the distance is the same bits whichever edge asks.
+    fn edge_candidates(
+        &self,
+        x: &[DVec3],
+        mids: &[DVec3],
+        e: usize,
+        lmax: f64,
+        cut: f64,
+        accept: impl Fn(u32) -> bool,
+        out: &mut Vec<[u32; 3]>,
+    ) {
+        let ed = self.edges[e];
+        let (p1, q1) = (x[ed[0] as usize], x[ed[1] as usize]);
+        let mid = mids[e];
+        let hl = 0.5 * (q1 - p1).length();
+        let reach = (hl + 0.5 * lmax + cut) * (1.0 + 1e-9);
+        let reach2 = reach * reach;
+        // The midpoint of g is within lmax/2 + cut of a point of e.
+        let grow = DVec3::splat((0.5 * lmax + cut) * (1.0 + 1e-9));
+        self.edge_grid.for_each_in_box(p1.min(q1) - grow, p1.max(q1) + grow, |g, mg| {
+            if g as usize == e || !accept(g) || (mg - mid).length_squared() >= reach2 {
+                return;
+            }
+            let gd = self.edges[g as usize];
+            let (p2, q2) = (x[gd[0] as usize], x[gd[1] as usize]);
+            // Exact bound: the closest points lie within the half lengths.
+            let r = (hl + 0.5 * (q2 - p2).length() + cut) * (1.0 + 1e-9);
+            if (mg - mid).length_squared() >= r * r || self.edges_excluded(ed, gd) {
+                return;
+            }
+            let (lo, hi) = if (g as usize) < e { (g, e as u32) } else { (e as u32, g) };
+            let [(a1, b1), (a2, b2)] = [lo, hi].map(|k| {
+                let k = self.edges[k as usize];
+                (x[k[0] as usize], x[k[1] as usize])
+            });
+            let (_, _, c1, c2) = segment_segment(a1, b1, a2, b2);
+            let d2 = (c1 - c2).length_squared();
+            if d2 < cut * cut {
+                out.push([lo, hi, round_down(d2.sqrt()).to_bits()]);
+            }
+        });
+    }
+
+    /// Carry the friction anchors of `old` (sorted by (t, p)) over to the
+    /// pairs of `self.faces` that were already candidates.
+    fn carry_anchors(&mut self, old: &[[u32; 2]]) {
+        if self.params.friction == 0.0 {
+            return;
+        }
+        let mut anchors = vec![NO_ANCHOR; self.faces.len()];
+        let key = |f: &[u32; 2]| (f[1], f[0]);
+        let mut k = 0;
+        for (i, f) in self.faces.iter().enumerate() {
+            while k < old.len() && key(&old[k]) < key(f) {
+                k += 1;
+            }
+            if k < old.len() && k < self.anchors.len() && old[k] == *f {
+                anchors[i] = self.anchors[k];
+            }
+        }
+        self.anchors = anchors;
+    }
+
+    /// Rebuild the candidate lists from scratch.
+    pub fn rebuild(&mut self, x: &[DVec3]) {
+        let t0 = Instant::now();
+        let prm = self.params;
+        let face_cut = prm.face_range() + prm.skin;
+        let edge_cut = prm.edge_range() + prm.skin;
+        let lmax = self.longest_edge(x);
+        self.grid.build(x, GRID_CELL * face_cut);
         let nt = self.triangles.len();
         let nc = par::chunks_for(nt);
         let mut bufs = std::mem::take(&mut self.chunk_pairs);
@@ -448,32 +634,8 @@ impl TriangleContacts {
                 buf.clear();
                 let mut local: Vec<(u32, f32)> = Vec::new();
                 for t in r {
-                    let tri = this.triangles[t];
-                    let [a, b, c] = tri.map(|i| x[i as usize]);
-                    let cen = (a + b + c) / 3.0;
-                    let rad = (a - cen).length().max((b - cen).length()).max((c - cen).length());
-                    let cut = face_cut + taper;
-                    let reach2 = (rad + cut) * (rad + cut);
-                    let m = (b - a).cross(c - a);
-                    let ml = m.length();
-                    let (n, dn) = if ml > 0.0 {
-                        (m / ml, (m / ml).dot(a))
-                    } else {
-                        (DVec3::ZERO, 0.0)
-                    };
                     local.clear();
-                    this.grid.for_each_near(cen, |j, xj| {
-                        if (xj - cen).length_squared() < reach2
-                            && (n.dot(xj) - dn).abs() < cut
-                            && !this.face_excluded(j, tri)
-                        {
-                            let (q, _) = point_triangle(xj, a, b, c);
-                            let d2 = (xj - q).length_squared();
-                            if d2 < cut * cut {
-                                local.push((j, round_down(d2.sqrt())));
-                            }
-                        }
-                    });
+                    this.triangle_candidates(x, t, face_cut, &mut local);
                     local.sort_unstable_by_key(|e| e.0);
                     buf.extend(local.iter().map(|&(j, d)| [j, t as u32, d.to_bits()]));
                 }
@@ -485,22 +647,8 @@ impl TriangleContacts {
             faces.extend(b.iter().map(|f| [f[0], f[1]]));
             self.face_dist.extend(b.iter().map(|f| f32::from_bits(f[2])));
         }
-        // Carry friction anchors over to the new list (both sorted by (t, p)).
-        if prm.friction > 0.0 {
-            let mut anchors = vec![NO_ANCHOR; faces.len()];
-            let key = |f: &[u32; 2]| (f[1], f[0]);
-            let mut k = 0;
-            for (i, f) in faces.iter().enumerate() {
-                while k < self.faces.len() && key(&self.faces[k]) < key(f) {
-                    k += 1;
-                }
-                if k < self.faces.len() && k < self.anchors.len() && self.faces[k] == *f {
-                    anchors[i] = self.anchors[k];
-                }
-            }
-            self.anchors = anchors;
-        }
-        self.faces = faces;
+        let old = std::mem::replace(&mut self.faces, faces);
+        self.carry_anchors(&old);
         // Edge–edge candidates (e < g), per edge in index order, from a grid
         // of the edge midpoints.
         let ne = self.edges.len();
@@ -508,7 +656,7 @@ impl TriangleContacts {
         let mut mids = std::mem::take(&mut self.mids);
         mids.clear();
         mids.extend(self.edges.iter().map(|e| 0.5 * (x[e[0] as usize] + x[e[1] as usize])));
-        self.edge_grid.build(&mids, lmax + edge_cut);
+        self.edge_grid.build(&mids, GRID_CELL * face_cut);
         {
             let this = &*self;
             let mids = &mids;
@@ -518,34 +666,9 @@ impl TriangleContacts {
                 let buf = unsafe { out.get(r.start / par::CHUNK) };
                 buf.clear();
                 for e in r {
-                    let ed = this.edges[e];
-                    let (p1, q1) = (x[ed[0] as usize], x[ed[1] as usize]);
-                    let mid = mids[e];
-                    let reach = 0.5 * (q1 - p1).length() + 0.5 * lmax + edge_cut;
-                    let reach2 = reach * reach;
-                    let hl = 0.5 * (q1 - p1).length();
-                    this.edge_grid.for_each_near(mid, |g, mg| {
-                        if g as usize <= e || (mg - mid).length_squared() >= reach2 {
-                            return;
-                        }
-                        let gd = this.edges[g as usize];
-                        let (p2, q2) = (x[gd[0] as usize], x[gd[1] as usize]);
-                        // Exact bound: the closest points lie within the half lengths.
-                        let r = hl + 0.5 * (q2 - p2).length() + edge_cut;
-                        if (mg - mid).length_squared() >= r * r {
-                            return;
-                        }
-                        if this.edges_excluded(ed, gd) {
-                            return;
-                        }
-                        let (_, _, c1, c2) = segment_segment(p1, q1, p2, q2);
-                        let d2 = (c1 - c2).length_squared();
-                        if d2 < edge_cut * edge_cut {
-                            buf.push([e as u32, g, round_down(d2.sqrt()).to_bits()]);
-                        }
-                    });
+                    let start = buf.len();
+                    this.edge_candidates(x, mids, e, lmax, edge_cut, |g| g as usize > e, buf);
                     // Grid order is cell order: sort this edge's partners.
-                    let start = buf.iter().rposition(|pr| pr[0] != e as u32).map_or(0, |i| i + 1);
                     buf[start..].sort_unstable();
                 }
             });
@@ -559,11 +682,137 @@ impl TriangleContacts {
         }
         self.chunk_pairs = bufs;
         self.disp = 0.0;
+        self.node_disp.fill(0.0);
+        self.node_gate = true;
         self.x_build.copy_from_slice(x);
         self.stats.candidates = (self.faces.len() + self.edge_pairs.len()) as u64;
         self.stats.rebuilds += 1;
         self.built = true;
         self.timings.broad += t0.elapsed().as_secs_f64();
+    }
+
+    /// Bring the lists up to date when some node has moved more than half
+    /// the skin: the nodes that moved more than a quarter of the skin get
+    /// the current position as their build position, and the candidate
+    /// pairs involving them (as the point, a corner of the triangle or a
+    /// node of an edge) are found again; the other pairs keep their build
+    /// distance. The lists stay exactly the pairs whose distance at the
+    /// build positions (now per node) is below range + skin, the same lists
+    /// a full rebuild from those positions gives (checkpoints store them),
+    /// and the displacement gates stay valid: a pair's distance moves by at
+    /// most the sum of its nodes' displacements from their build positions.
+    /// `node_disp` must hold the current displacements. Falls back to a
+    /// full rebuild when many nodes moved.
+    fn refresh(&mut self, x: &[DVec3]) {
+        let n = x.len();
+        let limit = 0.25 * self.params.skin;
+        let moved: Vec<u32> = (0..n as u32).filter(|&i| self.node_disp[i as usize] as f64 > limit).collect();
+        if moved.len() * 8 > n {
+            self.rebuild(x);
+            return;
+        }
+        let t0 = Instant::now();
+        let prm = self.params;
+        let face_cut = prm.face_range() + prm.skin;
+        let edge_cut = prm.edge_range() + prm.skin;
+        let mut fast = vec![false; n];
+        for &i in &moved {
+            fast[i as usize] = true;
+            self.x_build[i as usize] = x[i as usize];
+            self.node_disp[i as usize] = 0.0;
+        }
+        let xr = std::mem::take(&mut self.x_build);
+        let lmax = self.longest_edge(&xr);
+        self.grid.build(&xr, GRID_CELL * face_cut);
+        // Point–triangle pairs: triangles with a moved corner against all
+        // nodes, moved nodes against the other triangles.
+        let tri_hit: Vec<bool> = self.triangles.iter().map(|t| t.iter().any(|&i| fast[i as usize])).collect();
+        let mut new: Vec<[u32; 3]> = Vec::new();
+        let mut local: Vec<(u32, f32)> = Vec::new();
+        for t in 0..self.triangles.len() {
+            if tri_hit[t] {
+                local.clear();
+                self.triangle_candidates(&xr, t, face_cut, &mut local);
+                new.extend(local.iter().map(|&(j, d)| [j, t as u32, d.to_bits()]));
+            }
+        }
+        for &p in &moved {
+            self.node_candidates(&xr, p, lmax, face_cut, |t| tri_hit[t as usize], &mut new);
+        }
+        new.sort_unstable_by_key(|f| (f[1], f[0]));
+        let (mut faces, mut dist) = (Vec::with_capacity(self.faces.len()), Vec::with_capacity(self.faces.len()));
+        {
+            let mut it = new.iter().peekable();
+            for (f, &d) in self.faces.iter().zip(&self.face_dist) {
+                if fast[f[0] as usize] || tri_hit[f[1] as usize] {
+                    continue;
+                }
+                while let Some(g) = it.next_if(|g| (g[1], g[0]) < (f[1], f[0])) {
+                    faces.push([g[0], g[1]]);
+                    dist.push(f32::from_bits(g[2]));
+                }
+                faces.push(*f);
+                dist.push(d);
+            }
+            for g in it {
+                faces.push([g[0], g[1]]);
+                dist.push(f32::from_bits(g[2]));
+            }
+        }
+        let old = std::mem::replace(&mut self.faces, faces);
+        self.face_dist = dist;
+        self.carry_anchors(&old);
+        // Edge pairs with a moved node against all edges.
+        let mut mids = std::mem::take(&mut self.mids);
+        for (m, e) in mids.iter_mut().zip(&self.edges) {
+            *m = 0.5 * (xr[e[0] as usize] + xr[e[1] as usize]);
+        }
+        self.edge_grid.build(&mids, GRID_CELL * face_cut);
+        let edge_hit: Vec<bool> = self.edges.iter().map(|e| fast[e[0] as usize] || fast[e[1] as usize]).collect();
+        let mut new: Vec<[u32; 3]> = Vec::new();
+        for e in 0..self.edges.len() {
+            if edge_hit[e] {
+                // Pairs of two hit edges are found from the lower one.
+                self.edge_candidates(&xr, &mids, e, lmax, edge_cut, |g| !edge_hit[g as usize] || g as usize > e, &mut new);
+            }
+        }
+        new.sort_unstable();
+        let (mut pairs, mut dist) = (Vec::with_capacity(self.edge_pairs.len()), Vec::with_capacity(self.edge_pairs.len()));
+        {
+            let mut it = new.iter().peekable();
+            for (f, &d) in self.edge_pairs.iter().zip(&self.edge_dist) {
+                if edge_hit[f[0] as usize] || edge_hit[f[1] as usize] {
+                    continue;
+                }
+                while let Some(g) = it.next_if(|g| [g[0], g[1]] < *f) {
+                    pairs.push([g[0], g[1]]);
+                    dist.push(f32::from_bits(g[2]));
+                }
+                pairs.push(*f);
+                dist.push(d);
+            }
+            for g in it {
+                pairs.push([g[0], g[1]]);
+                dist.push(f32::from_bits(g[2]));
+            }
+        }
+        self.edge_pairs = pairs;
+        self.edge_dist = dist;
+        self.mids = mids;
+        self.x_build = xr;
+        self.disp = self.node_disp.iter().fold(0.0f32, |m, &d| m.max(d)) as f64;
+        self.node_gate = true;
+        self.stats.candidates = (self.faces.len() + self.edge_pairs.len()) as u64;
+        self.stats.rebuilds += 1;
+        self.stats.partial_rebuilds += 1;
+        self.timings.broad += t0.elapsed().as_secs_f64();
+    }
+
+    /// Fill `node_disp` with each node's displacement since the build.
+    fn fill_node_displacements(&mut self, x: &[DVec3]) {
+        for ((d, xi), xb) in self.node_disp.iter_mut().zip(x).zip(&self.x_build) {
+            *d = super::displacement_bound((*xi - *xb).length_squared());
+        }
     }
 
     /// Largest displacement of any node since the last rebuild.
@@ -634,6 +883,14 @@ impl TriangleContacts {
         let disp = std::mem::replace(&mut self.disp, f64::INFINITY);
         let face_gate = face_range + 2.0 * disp;
         let edge_gate = edge_range + 2.0 * disp;
+        // Tighter, per pair: a distance changes by at most the displacement
+        // of the node plus the largest of the triangle's corners (of each
+        // edge's two nodes), so pairs whose distance at the build exceeds
+        // the range by more than that are out of range (with a margin for
+        // the rounding of the computed distances).
+        let node_disp = std::mem::take(&mut self.node_gate).then_some(&self.node_disp[..]);
+        let face_lim = face_range * (1.0 + 1e-12);
+        let edge_lim = edge_range * (1.0 + 1e-12);
         {
             let this = &*self;
 
@@ -656,18 +913,28 @@ impl TriangleContacts {
                     // Pairs come grouped by triangle: its plane and bounding
                     // sphere are computed once per group, for a cheap
                     // rejection of the many candidates out of range.
-                    let mut cur = u32::MAX;
+                    let (mut cur, mut cur_gate, mut dt) = (u32::MAX, u32::MAX, 0.0);
                     let (mut corners, mut n, mut dn, mut cen, mut reach2) =
                         ([DVec3::ZERO; 3], DVec3::ZERO, 0.0, DVec3::ZERO, 0.0);
                     for k in lo..(lo + par::CHUNK).min(nf) {
-                        if this.face_dist[k] as f64 >= face_gate {
+                        let fd = this.face_dist[k] as f64;
+                        let [p, t] = this.faces[k];
+                        let skip = fd >= face_gate
+                            || node_disp.is_some_and(|nd| {
+                                if t != cur_gate {
+                                    cur_gate = t;
+                                    let [a, b, c] = this.triangles[t as usize].map(|i| nd[i as usize]);
+                                    dt = a.max(b).max(c) as f64;
+                                }
+                                fd - nd[p as usize] as f64 - dt >= face_lim
+                            });
+                        if skip {
                             if friction {
                                 // SAFETY: pair k belongs to this chunk.
                                 unsafe { *anc.get(k) = NO_ANCHOR };
                             }
                             continue;
                         }
-                        let [p, t] = this.faces[k];
                         if t != cur {
                             cur = t;
                             corners = this.triangles[t as usize].map(|i| x[i as usize]);
@@ -751,7 +1018,8 @@ impl TriangleContacts {
                     let (mut ed, mut p1, mut q1, mut m1, mut hl1) =
                         ([0u32; 2], DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0.0);
                     for (k, &[e, g]) in this.edge_pairs[lo..(lo + par::CHUNK).min(ne)].iter().enumerate() {
-                        if this.edge_dist[lo + k] as f64 >= edge_gate {
+                        let fd = this.edge_dist[lo + k] as f64;
+                        if fd >= edge_gate {
                             continue;
                         }
                         if e != cur {
@@ -762,6 +1030,13 @@ impl TriangleContacts {
                             hl1 = 0.5 * (q1 - p1).length();
                         }
                         let gd = this.edges[g as usize];
+                        if let Some(nd) = node_disp {
+                            let d1 = nd[ed[0] as usize].max(nd[ed[1] as usize]) as f64;
+                            let d2 = nd[gd[0] as usize].max(nd[gd[1] as usize]) as f64;
+                            if fd - d1 - d2 >= edge_lim {
+                                continue;
+                            }
+                        }
                         let [p2, q2] = gd.map(|k| x[k as usize]);
                         let reach = hl1 + 0.5 * (q2 - p2).length() + edge_range;
                         if (m1 - 0.5 * (p2 + q2)).length_squared() >= reach * reach {
@@ -904,16 +1179,30 @@ impl ContactModel for TriangleContacts {
         } else {
             f64::INFINITY
         };
+        self.disp_filled = false;
         self.update_with_displacement(x, d)
     }
     fn build_positions(&self) -> Option<&[DVec3]> {
         self.built.then_some(&self.x_build[..])
     }
+    fn node_displacements_mut(&mut self) -> Option<&mut [f32]> {
+        self.disp_filled = true;
+        Some(&mut self.node_disp)
+    }
     fn update_with_displacement(&mut self, x: &[DVec3], max_displacement: f64) -> bool {
-        if !self.built || max_displacement > 0.5 * self.params.skin {
+        let filled = std::mem::take(&mut self.disp_filled);
+        if !self.built {
             self.rebuild(x);
+            return true;
+        }
+        if !filled {
+            self.fill_node_displacements(x);
+        }
+        if max_displacement > 0.5 * self.params.skin {
+            self.refresh(x);
             true
         } else {
+            self.node_gate = true;
             self.disp = max_displacement;
             false
         }
@@ -937,6 +1226,9 @@ impl ContactModel for TriangleContacts {
         self.faces.clear();
         self.anchors.clear();
         self.rebuild(x_build);
+        // The current positions are not `x_build`: no gating until `update`.
+        self.disp = f64::INFINITY;
+        self.node_gate = false;
         self.stats.rebuilds = rebuilds;
     }
     fn adhesion_energy(&self) -> f64 {
@@ -1163,6 +1455,49 @@ mod tests {
             if w > 0.0 {
                 assert!(c.adhesion_energy() < 0.0);
             }
+        }
+    }
+
+    #[test]
+    fn partial_list_updates_equal_full_rebuilds_and_gated_forces_are_exact() {
+        // A few nodes move fast (partial updates), the others creep (full
+        // rebuilds once many have moved): after every update the lists are
+        // exactly those a full rebuild from the build positions gives, and
+        // the gated forces are bitwise those of lists built at the current
+        // positions (no pair in range is missed or skipped).
+        let h = 0.1;
+        for w in [0.0, 2.0] {
+            let prm = params(h, w, 0.0);
+            let (topo, x0, mut x) = folded(h);
+            let mut c = TriangleContacts::new(&topo, &x0, prm);
+            c.rebuild(&x);
+            let mut partial = 0;
+            for round in 0..60u64 {
+                for (i, xi) in x.iter_mut().enumerate() {
+                    let step = if i % 13 == 0 { 0.2 } else { 0.02 };
+                    *xi += (rv(100 + round, i as u64) * step + DVec3::X * 0.01) * prm.skin;
+                }
+                if ContactModel::update(&mut c, &x) {
+                    let mut full = TriangleContacts::new(&topo, &x0, prm);
+                    full.rebuild(&c.x_build);
+                    assert_eq!(c.faces, full.faces, "round {round}");
+                    assert_eq!(c.edge_pairs, full.edge_pairs, "round {round}");
+                    assert!(c.face_dist.iter().zip(&full.face_dist).all(|(a, b)| a.to_bits() == b.to_bits()));
+                    assert!(c.edge_dist.iter().zip(&full.edge_dist).all(|(a, b)| a.to_bits() == b.to_bits()));
+                    partial = c.stats().partial_rebuilds;
+                }
+                let mut f = vec![DVec3::ZERO; x.len()];
+                let e = c.evaluate(&x, &mut f, true);
+                let mut now = TriangleContacts::new(&topo, &x0, prm);
+                now.rebuild(&x);
+                let mut f_now = vec![DVec3::ZERO; x.len()];
+                let e_now = now.evaluate(&x, &mut f_now, true);
+                assert!(f.iter().zip(&f_now).all(|(a, b)| a.to_array().map(f64::to_bits) == b.to_array().map(f64::to_bits)));
+                assert!((e - e_now).abs() <= 1e-12 * e_now.abs(), "round {round}: {e} vs {e_now}");
+                assert_eq!(c.stats().contacts, now.stats().contacts);
+            }
+            assert!(partial >= 3, "W = {w}: {partial} partial updates");
+            assert!(c.stats().rebuilds > partial + 1, "W = {w}: no full rebuild");
         }
     }
 
