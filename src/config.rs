@@ -793,7 +793,7 @@ impl Config {
             "triangles" => {
                 c_modulus = opt_positive("contacts.modulus", ct.modulus)?.unwrap_or(y);
                 let ke = opt_positive("contacts.stiffness", ct.stiffness)?.unwrap_or(y * a * a / h);
-                let skin = opt_positive("contacts.skin", ct.skin)?.unwrap_or(0.5 * h);
+                let skin = opt_positive("contacts.skin", ct.skin)?.unwrap_or(h / 3.0);
                 if skin > 5.0 * h {
                     return Err(invalid(
                         "contacts.skin",

@@ -319,6 +319,8 @@ pub struct TriangleContacts {
     /// Grid of the edge midpoints (edge–edge broad phase) and the midpoints.
     edge_grid: CellGrid,
     mids: Vec<DVec3>,
+    /// Half lengths of the edges at the build positions.
+    half_len: Vec<f64>,
     x_build: Vec<DVec3>,
     /// Candidate point–triangle pairs (node, triangle), sorted by (triangle, node).
     faces: Vec<[u32; 2]>,
@@ -426,6 +428,7 @@ impl TriangleContacts {
             grid: CellGrid::default(),
             edge_grid: CellGrid::default(),
             mids: Vec::new(),
+            half_len: Vec::new(),
             x_build: vec![DVec3::ZERO; n],
             faces: Vec::new(),
             anchors: Vec::new(),
@@ -489,15 +492,17 @@ impl TriangleContacts {
         let (cen, reach2, n, dn) = triangle_bounds(a, b, c, cut);
         let plane = cut * (1.0 + 1e-9);
         let grow = DVec3::splat(plane);
-        self.grid.for_each_in_box(a.min(b).min(c) - grow, a.max(b).max(c) + grow, |j, xj| {
-            if (n.dot(xj) - dn).abs() < plane && (xj - cen).length_squared() < reach2 && !self.face_excluded(j, tri) {
-                let (q, _) = point_triangle(xj, a, b, c);
-                let d2 = (xj - q).length_squared();
-                if d2 < cut * cut {
-                    out.push((j, round_down(d2.sqrt())));
+        self.grid
+            .for_each_in_box(a.min(b).min(c) - grow, a.max(b).max(c) + grow, |j, xj| {
+                if (n.dot(xj) - dn).abs() < plane && (xj - cen).length_squared() < reach2 && !self.face_excluded(j, tri)
+                {
+                    let (q, _) = point_triangle(xj, a, b, c);
+                    let d2 = (xj - q).length_squared();
+                    if d2 < cut * cut {
+                        out.push((j, round_down(d2.sqrt())));
+                    }
                 }
-            }
-        });
+            });
     }
 
     /// Append to `out` every pair (p, t, distance) of node p with a triangle
@@ -531,9 +536,7 @@ impl TriangleContacts {
                 let tri = self.triangles[t as usize];
                 let [a, b, c] = tri.map(|i| x[i as usize]);
                 let (cen, reach2, n, dn) = triangle_bounds(a, b, c, cut);
-                if (xp - cen).length_squared() < reach2
-                    && (n.dot(xp) - dn).abs() < plane
-                    && !self.face_excluded(p, tri)
+                if (xp - cen).length_squared() < reach2 && (n.dot(xp) - dn).abs() < plane && !self.face_excluded(p, tri)
                 {
                     let (q, _) = point_triangle(xp, a, b, c);
                     let d2 = (xp - q).length_squared();
@@ -550,6 +553,7 @@ impl TriangleContacts {
     /// `self.edge_grid` (midpoints `mids` of `x`, cells of at least lmax +
     /// cut). The segment test runs with the lower-indexed edge first, so
     /// the distance is the same bits whichever edge asks.
+    #[allow(clippy::too_many_arguments)]
     fn edge_candidates(
         &self,
         x: &[DVec3],
@@ -563,33 +567,36 @@ impl TriangleContacts {
         let ed = self.edges[e];
         let (p1, q1) = (x[ed[0] as usize], x[ed[1] as usize]);
         let mid = mids[e];
-        let hl = 0.5 * (q1 - p1).length();
+        let hl = self.half_len[e];
         let reach = (hl + 0.5 * lmax + cut) * (1.0 + 1e-9);
         let reach2 = reach * reach;
         // The midpoint of g is within lmax/2 + cut of a point of e.
         let grow = DVec3::splat((0.5 * lmax + cut) * (1.0 + 1e-9));
-        self.edge_grid.for_each_in_box(p1.min(q1) - grow, p1.max(q1) + grow, |g, mg| {
-            if g as usize == e || !accept(g) || (mg - mid).length_squared() >= reach2 {
-                return;
-            }
-            let gd = self.edges[g as usize];
-            let (p2, q2) = (x[gd[0] as usize], x[gd[1] as usize]);
-            // Exact bound: the closest points lie within the half lengths.
-            let r = (hl + 0.5 * (q2 - p2).length() + cut) * (1.0 + 1e-9);
-            if (mg - mid).length_squared() >= r * r || self.edges_excluded(ed, gd) {
-                return;
-            }
-            let (lo, hi) = if (g as usize) < e { (g, e as u32) } else { (e as u32, g) };
-            let [(a1, b1), (a2, b2)] = [lo, hi].map(|k| {
-                let k = self.edges[k as usize];
-                (x[k[0] as usize], x[k[1] as usize])
+        self.edge_grid
+            .for_each_in_box(p1.min(q1) - grow, p1.max(q1) + grow, |g, mg| {
+                if g as usize == e || !accept(g) || (mg - mid).length_squared() >= reach2 {
+                    return;
+                }
+                // Exact bound: the closest points lie within the half lengths.
+                let r = (hl + self.half_len[g as usize] + cut) * (1.0 + 1e-9);
+                if (mg - mid).length_squared() >= r * r {
+                    return;
+                }
+                let gd = self.edges[g as usize];
+                if self.edges_excluded(ed, gd) {
+                    return;
+                }
+                let (lo, hi) = if (g as usize) < e { (g, e as u32) } else { (e as u32, g) };
+                let [(a1, b1), (a2, b2)] = [lo, hi].map(|k| {
+                    let k = self.edges[k as usize];
+                    (x[k[0] as usize], x[k[1] as usize])
+                });
+                let (_, _, c1, c2) = segment_segment(a1, b1, a2, b2);
+                let d2 = (c1 - c2).length_squared();
+                if d2 < cut * cut {
+                    out.push([lo, hi, round_down(d2.sqrt()).to_bits()]);
+                }
             });
-            let (_, _, c1, c2) = segment_segment(a1, b1, a2, b2);
-            let d2 = (c1 - c2).length_squared();
-            if d2 < cut * cut {
-                out.push([lo, hi, round_down(d2.sqrt()).to_bits()]);
-            }
-        });
     }
 
     /// Carry the friction anchors of `old` (sorted by (t, p)) over to the
@@ -656,6 +663,12 @@ impl TriangleContacts {
         let mut mids = std::mem::take(&mut self.mids);
         mids.clear();
         mids.extend(self.edges.iter().map(|e| 0.5 * (x[e[0] as usize] + x[e[1] as usize])));
+        self.half_len.clear();
+        self.half_len.extend(
+            self.edges
+                .iter()
+                .map(|e| 0.5 * (x[e[1] as usize] - x[e[0] as usize]).length()),
+        );
         self.edge_grid.build(&mids, GRID_CELL * face_cut);
         {
             let this = &*self;
@@ -706,7 +719,9 @@ impl TriangleContacts {
     fn refresh(&mut self, x: &[DVec3]) {
         let n = x.len();
         let limit = 0.25 * self.params.skin;
-        let moved: Vec<u32> = (0..n as u32).filter(|&i| self.node_disp[i as usize] as f64 > limit).collect();
+        let moved: Vec<u32> = (0..n as u32)
+            .filter(|&i| self.node_disp[i as usize] as f64 > limit)
+            .collect();
         if moved.len() * 8 > n {
             self.rebuild(x);
             return;
@@ -726,21 +741,26 @@ impl TriangleContacts {
         self.grid.build(&xr, GRID_CELL * face_cut);
         // Point–triangle pairs: triangles with a moved corner against all
         // nodes, moved nodes against the other triangles.
-        let tri_hit: Vec<bool> = self.triangles.iter().map(|t| t.iter().any(|&i| fast[i as usize])).collect();
+        let tri_hit: Vec<bool> = self
+            .triangles
+            .iter()
+            .map(|t| t.iter().any(|&i| fast[i as usize]))
+            .collect();
         let mut new: Vec<[u32; 3]> = Vec::new();
         let mut local: Vec<(u32, f32)> = Vec::new();
-        for t in 0..self.triangles.len() {
-            if tri_hit[t] {
-                local.clear();
-                self.triangle_candidates(&xr, t, face_cut, &mut local);
-                new.extend(local.iter().map(|&(j, d)| [j, t as u32, d.to_bits()]));
-            }
+        for t in (0..self.triangles.len()).filter(|&t| tri_hit[t]) {
+            local.clear();
+            self.triangle_candidates(&xr, t, face_cut, &mut local);
+            new.extend(local.iter().map(|&(j, d)| [j, t as u32, d.to_bits()]));
         }
         for &p in &moved {
             self.node_candidates(&xr, p, lmax, face_cut, |t| tri_hit[t as usize], &mut new);
         }
         new.sort_unstable_by_key(|f| (f[1], f[0]));
-        let (mut faces, mut dist) = (Vec::with_capacity(self.faces.len()), Vec::with_capacity(self.faces.len()));
+        let (mut faces, mut dist) = (
+            Vec::with_capacity(self.faces.len()),
+            Vec::with_capacity(self.faces.len()),
+        );
         {
             let mut it = new.iter().peekable();
             for (f, &d) in self.faces.iter().zip(&self.face_dist) {
@@ -764,20 +784,36 @@ impl TriangleContacts {
         self.carry_anchors(&old);
         // Edge pairs with a moved node against all edges.
         let mut mids = std::mem::take(&mut self.mids);
-        for (m, e) in mids.iter_mut().zip(&self.edges) {
+        for ((m, hl), e) in mids.iter_mut().zip(&mut self.half_len).zip(&self.edges) {
             *m = 0.5 * (xr[e[0] as usize] + xr[e[1] as usize]);
+            *hl = 0.5 * (xr[e[1] as usize] - xr[e[0] as usize]).length();
         }
         self.edge_grid.build(&mids, GRID_CELL * face_cut);
-        let edge_hit: Vec<bool> = self.edges.iter().map(|e| fast[e[0] as usize] || fast[e[1] as usize]).collect();
+        let edge_hit: Vec<bool> = self
+            .edges
+            .iter()
+            .map(|e| fast[e[0] as usize] || fast[e[1] as usize])
+            .collect();
         let mut new: Vec<[u32; 3]> = Vec::new();
         for e in 0..self.edges.len() {
             if edge_hit[e] {
                 // Pairs of two hit edges are found from the lower one.
-                self.edge_candidates(&xr, &mids, e, lmax, edge_cut, |g| !edge_hit[g as usize] || g as usize > e, &mut new);
+                self.edge_candidates(
+                    &xr,
+                    &mids,
+                    e,
+                    lmax,
+                    edge_cut,
+                    |g| !edge_hit[g as usize] || g as usize > e,
+                    &mut new,
+                );
             }
         }
         new.sort_unstable();
-        let (mut pairs, mut dist) = (Vec::with_capacity(self.edge_pairs.len()), Vec::with_capacity(self.edge_pairs.len()));
+        let (mut pairs, mut dist) = (
+            Vec::with_capacity(self.edge_pairs.len()),
+            Vec::with_capacity(self.edge_pairs.len()),
+        );
         {
             let mut it = new.iter().peekable();
             for (f, &d) in self.edge_pairs.iter().zip(&self.edge_dist) {
@@ -913,28 +949,46 @@ impl TriangleContacts {
                     // Pairs come grouped by triangle: its plane and bounding
                     // sphere are computed once per group, for a cheap
                     // rejection of the many candidates out of range.
-                    let (mut cur, mut cur_gate, mut dt) = (u32::MAX, u32::MAX, 0.0);
-                    let (mut corners, mut n, mut dn, mut cen, mut reach2) =
-                        ([DVec3::ZERO; 3], DVec3::ZERO, 0.0, DVec3::ZERO, 0.0);
-                    for k in lo..(lo + par::CHUNK).min(nf) {
-                        let fd = this.face_dist[k] as f64;
-                        let [p, t] = this.faces[k];
-                        let skip = fd >= face_gate
-                            || node_disp.is_some_and(|nd| {
-                                if t != cur_gate {
-                                    cur_gate = t;
-                                    let [a, b, c] = this.triangles[t as usize].map(|i| nd[i as usize]);
-                                    dt = a.max(b).max(c) as f64;
-                                }
-                                fd - nd[p as usize] as f64 - dt >= face_lim
-                            });
-                        if skip {
-                            if friction {
+                    let hi = (lo + par::CHUNK).min(nf);
+                    // First a branch-free pass that keeps the pairs that may
+                    // be in range (most are not).
+                    let mut keep = [0u16; par::CHUNK];
+                    let mut nk = 0;
+                    match node_disp {
+                        Some(nd) => {
+                            for k in lo..hi {
+                                let [p, t] = this.faces[k];
+                                let [a, b, c] = this.triangles[t as usize].map(|i| nd[i as usize]);
+                                let slack = this.face_dist[k] as f64 - nd[p as usize] as f64 - a.max(b).max(c) as f64;
+                                keep[nk] = (k - lo) as u16;
+                                nk += (slack < face_lim) as usize;
+                            }
+                        }
+                        None => {
+                            for k in lo..hi {
+                                keep[nk] = (k - lo) as u16;
+                                nk += ((this.face_dist[k] as f64) < face_gate) as usize;
+                            }
+                        }
+                    }
+                    if friction {
+                        // Pairs out of range have no anchor.
+                        let mut j = 0;
+                        for k in lo..hi {
+                            if j < nk && keep[j] as usize == k - lo {
+                                j += 1;
+                            } else {
                                 // SAFETY: pair k belongs to this chunk.
                                 unsafe { *anc.get(k) = NO_ANCHOR };
                             }
-                            continue;
                         }
+                    }
+                    let mut cur = u32::MAX;
+                    let (mut corners, mut n, mut dn, mut cen, mut reach2) =
+                        ([DVec3::ZERO; 3], DVec3::ZERO, 0.0, DVec3::ZERO, 0.0);
+                    for &kk in &keep[..nk] {
+                        let k = lo + kk as usize;
+                        let [p, t] = this.faces[k];
                         if t != cur {
                             cur = t;
                             corners = this.triangles[t as usize].map(|i| x[i as usize]);
@@ -1482,8 +1536,18 @@ mod tests {
                     full.rebuild(&c.x_build);
                     assert_eq!(c.faces, full.faces, "round {round}");
                     assert_eq!(c.edge_pairs, full.edge_pairs, "round {round}");
-                    assert!(c.face_dist.iter().zip(&full.face_dist).all(|(a, b)| a.to_bits() == b.to_bits()));
-                    assert!(c.edge_dist.iter().zip(&full.edge_dist).all(|(a, b)| a.to_bits() == b.to_bits()));
+                    assert!(
+                        c.face_dist
+                            .iter()
+                            .zip(&full.face_dist)
+                            .all(|(a, b)| a.to_bits() == b.to_bits())
+                    );
+                    assert!(
+                        c.edge_dist
+                            .iter()
+                            .zip(&full.edge_dist)
+                            .all(|(a, b)| a.to_bits() == b.to_bits())
+                    );
                     partial = c.stats().partial_rebuilds;
                 }
                 let mut f = vec![DVec3::ZERO; x.len()];
@@ -1492,8 +1556,15 @@ mod tests {
                 now.rebuild(&x);
                 let mut f_now = vec![DVec3::ZERO; x.len()];
                 let e_now = now.evaluate(&x, &mut f_now, true);
-                assert!(f.iter().zip(&f_now).all(|(a, b)| a.to_array().map(f64::to_bits) == b.to_array().map(f64::to_bits)));
-                assert!((e - e_now).abs() <= 1e-12 * e_now.abs(), "round {round}: {e} vs {e_now}");
+                assert!(
+                    f.iter()
+                        .zip(&f_now)
+                        .all(|(a, b)| a.to_array().map(f64::to_bits) == b.to_array().map(f64::to_bits))
+                );
+                assert!(
+                    (e - e_now).abs() <= 1e-12 * e_now.abs(),
+                    "round {round}: {e} vs {e_now}"
+                );
                 assert_eq!(c.stats().contacts, now.stats().contacts);
             }
             assert!(partial >= 3, "W = {w}: {partial} partial updates");
