@@ -195,6 +195,7 @@ fn drift_pass<B: OStep>(
     scratch: &mut [[f64; 4]],
     (x, v, f): (SharedMut<DVec3>, SharedMut<DVec3>, SharedMut<DVec3>),
     xb: Option<SharedMut<DVec3>>,
+    dbuf: Option<SharedMut<f32>>,
     pending: bool,
     bath_b: &B,
     bath_a: &B,
@@ -227,7 +228,12 @@ fn drift_pass<B: OStep>(
                 if let Some(xb) = &xb {
                     // SAFETY: read-only; the build positions are not
                     // written during this pass.
-                    mb = mb.max((*xi - unsafe { *xb.get(i) }).length_squared());
+                    let d2 = (*xi - unsafe { *xb.get(i) }).length_squared();
+                    mb = mb.max(d2);
+                    if let Some(dbuf) = &dbuf {
+                        // SAFETY: node i belongs to this chunk only.
+                        unsafe { *dbuf.get(i) = crate::contact::displacement_bound(d2) };
+                    }
                 }
             }
             [db * half_m, d * half_m, m, mb]
@@ -472,6 +478,16 @@ impl Simulation {
             .and_then(|c| c.build_positions())
             .map(|s| s.as_ptr());
         let xb = xb.map(SharedMut::new_ptr);
+        // Per-node displacements, for models that gate pairs with them.
+        let dbuf = if xb.is_some() {
+            self.contact
+                .as_mut()
+                .and_then(|c| c.node_displacements_mut())
+                .filter(|s| s.len() == n)
+                .map(SharedMut::new)
+        } else {
+            None
+        };
         let dof = self.prepare_dof_damping();
         let [diss_b, diss, max_d2, max_b2] = if dof {
             let b = self.beam.as_ref().unwrap();
@@ -483,6 +499,7 @@ impl Simulation {
                 &mut self.scratch,
                 (x, v, f),
                 xb,
+                dbuf,
                 pending,
                 &bath_b,
                 &bath_a,
@@ -498,6 +515,7 @@ impl Simulation {
                 &mut self.scratch,
                 (x, v, f),
                 xb,
+                dbuf,
                 pending,
                 &bath_b,
                 &bath_a,
