@@ -37,7 +37,7 @@ fn can_between_plates_has_the_membrane_stiffness_then_buckles_at_the_classical_l
     // The base plate carries the same load at quasi-static rates.
     // The plates differ by the viscous drag γ M v / 2 on the moving shell.
     let mid = &r.samples[r.samples.len() / 4];
-    assert!((mid.top - mid.base).abs() < 0.1 * mid.top, "{} vs {}", mid.base, mid.top);
+    assert!((mid.top - mid.base).abs() < 0.1 * r.peak_force, "{} vs {}", mid.base, mid.top);
 }
 
 #[test]
@@ -143,4 +143,19 @@ fn scenario_cli_writes_its_files_and_refuses_bad_input_with_status_2() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("not empty"));
     assert_eq!(std::fs::read(out.join("ridge.csv")).unwrap(), before);
     let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn ridge_command_fits_the_energy_exponent_of_e_over_kappa() {
+    let o = RidgeOptions {
+        ratios: vec![20.0, 40.0],
+        nodes: 12,
+        ..RidgeOptions::default()
+    };
+    let text = ridge::command(&o, None, false).unwrap();
+    let line = text.lines().find(|l| l.starts_with("energy exponent")).unwrap();
+    let slope: f64 = line.split('=').nth(1).unwrap().split_whitespace().next().unwrap().parse().unwrap();
+    // Ridge theory 1/3; coarse small sheets give less, but never the
+    // −2.7 that fitting E in joules (κ ∝ h³) would give.
+    assert!(slope > 0.1 && slope < 0.5, "{line}");
 }

@@ -371,7 +371,8 @@ pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool)
     let mut summary = serde_json::json!({ "options": o, "results": results });
     if qs.len() >= 2 {
         let lx: Vec<f64> = qs.iter().map(|r| r.x_over_h.ln()).collect();
-        let ly: Vec<f64> = qs.iter().map(|r| r.energy.ln()).collect();
+        // E/κ: κ ∝ h³ differs between the ratios (X is fixed).
+        let ly: Vec<f64> = qs.iter().map(|r| r.energy_over_kappa.ln()).collect();
         let (slope, _) = fit_line(&lx, &ly);
         let _ = writeln!(t, "energy exponent d ln E / d ln(X/h) = {slope:.3} (theory 1/3 = 0.333)");
         summary["energy_exponent"] = serde_json::json!(slope);
