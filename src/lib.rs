@@ -31,6 +31,7 @@ pub mod minimize;
 pub mod output;
 pub mod par;
 pub mod plot;
+pub mod reproduce;
 pub mod rod;
 pub mod run;
 pub mod setup;

@@ -138,6 +138,27 @@ enum Cmd {
         #[command(subcommand)]
         case: RodCmd,
     },
+    /// Regenerate the results of the source papers into a report folder
+    /// (a Markdown and an HTML page per result; see README, Reproducing the papers).
+    Reproduce {
+        /// Result IDs (see --list), or `all`.
+        ids: Vec<String>,
+        /// List every result ID with what it compares, and exit.
+        #[arg(long)]
+        list: bool,
+        /// Report folder.
+        #[arg(short, long, default_value = "crumple-reproduce")]
+        out: PathBuf,
+        /// Size factor on each result's default size, or `paper` for the papers' sizes.
+        #[arg(long, default_value = "1")]
+        scale: String,
+        /// Replace an existing report folder.
+        #[arg(long)]
+        overwrite: bool,
+        /// No progress output.
+        #[arg(short, long)]
+        quiet: bool,
+    },
     /// Measure node-steps per second (see README, Performance).
     Bench {
         /// Sheet sizes in nodes (about), comma separated.
@@ -495,6 +516,14 @@ fn dispatch(cmd: Cmd) -> ExitCode {
             report(crumple::run::resume(&dir, &opts), &dir, quiet)
         }
         Cmd::Rod { case } => rod(case),
+        Cmd::Reproduce {
+            ids,
+            list,
+            out,
+            scale,
+            overwrite,
+            quiet,
+        } => reproduce(ids, list, out, &scale, overwrite, quiet),
         Cmd::Bench {
             nodes,
             thread_counts,
@@ -640,6 +669,45 @@ fn sweep(
             } else {
                 ExitCode::SUCCESS
             }
+        }
+        Err(e) => fail(e),
+    }
+}
+
+fn reproduce(ids: Vec<String>, list: bool, out: PathBuf, scale: &str, overwrite: bool, quiet: bool) -> ExitCode {
+    use crumple::reproduce as rp;
+    if list {
+        if !ids.is_empty() {
+            eprintln!("error: --list takes no IDs");
+            return ExitCode::from(EXIT_INPUT);
+        }
+        print!("{}", rp::list_text());
+        return ExitCode::SUCCESS;
+    }
+    let fail = |e: rp::ReproError| {
+        eprintln!("error: {e}");
+        ExitCode::from(match e {
+            rp::ReproError::Input(_) => EXIT_INPUT,
+            _ => 1,
+        })
+    };
+    let scale = match rp::Scale::parse(scale) {
+        Ok(s) => s,
+        Err(e) => return fail(e),
+    };
+    let opts = rp::Options {
+        out,
+        scale,
+        overwrite,
+        quiet,
+    };
+    match rp::reproduce(&ids, &opts) {
+        Ok(o) => {
+            for (id, verdict, secs) in &o.results {
+                println!("{id}: {verdict} ({secs:.1} s)");
+            }
+            println!("report: {}", o.out.join("index.html").display());
+            if o.failed { ExitCode::FAILURE } else { ExitCode::SUCCESS }
         }
         Err(e) => fail(e),
     }
