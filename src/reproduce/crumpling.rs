@@ -91,9 +91,9 @@ pub(crate) fn ensemble(
             let run = dir.join(&m.name);
             let mut o = analysis.clone();
             o.out = Some(run.join("analysis"));
-            let a = analyze(&run, &o).map(|x| x.summary).unwrap_or_else(|e| {
-                serde_json::json!({"error": e.to_string()})
-            });
+            let a = analyze(&run, &o)
+                .map(|x| x.summary)
+                .unwrap_or_else(|e| serde_json::json!({"error": e.to_string()}));
             out.push(Member_ {
                 name: m.name.clone(),
                 dir: run,
@@ -131,14 +131,21 @@ fn elastic_lh(scale: f64) -> usize {
 /// The shared elastic ensemble of `energies`, `scaling`, `focusing`, `facets`.
 fn elastic(ctx: &mut Ctx) -> Result<(usize, Rc<Vec<Member_>>), ReproError> {
     let lh = elastic_lh(ctx.scale);
-    let seeds: Vec<u64> = if ctx.scale >= 10.0 { (1..=6).collect() } else { vec![1, 2] };
+    let seeds: Vec<u64> = if ctx.scale >= 10.0 {
+        (1..=6).collect()
+    } else {
+        vec![1, 2]
+    };
     let h = 1e-4;
     let mut members = Vec::new();
     for s in &seeds {
         let t = with_keys(
             DEFAULT_CONFIG,
             &[
-                ("title", format!("\"crumple reproduce: elastic sheet L/h = {lh}, seed {s}\"")),
+                (
+                    "title",
+                    format!("\"crumple reproduce: elastic sheet L/h = {lh}, seed {s}\""),
+                ),
                 ("sheet.side", format!("{:e}", lh as f64 * h)),
                 ("sheet.nodes_across", format!("{}", lh + 1)),
                 ("sheet.seed", format!("{s}")),
@@ -153,6 +160,24 @@ fn elastic(ctx: &mut Ctx) -> Result<(usize, Rc<Vec<Member_>>), ReproError> {
     }
     let r = ensemble(ctx, &format!("elastic-Lh{lh}"), members, AnalyzeOptions::default())?;
     Ok((lh, r))
+}
+
+/// Notes on members that did not complete.
+pub(crate) fn status_notes(ms: &[Member_]) -> Vec<String> {
+    ms.iter()
+        .filter(|m| !m.status.starts_with("completed"))
+        .map(|m| {
+            format!(
+                "Run {} ended with: {} — its time series up to the stop is used.",
+                m.name, m.status
+            )
+        })
+        .collect()
+}
+
+fn with_status(ms: &[Member_], mut p: Page) -> Page {
+    p.notes.extend(status_notes(ms));
+    p
 }
 
 fn copy_configs(ctx: &mut Ctx, ms: &[Member_]) -> Result<Vec<(String, String)>, ReproError> {
@@ -192,9 +217,13 @@ pub fn energies(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let (mut rc, mut rk, mut fc) = (Vec::new(), Vec::new(), Vec::new());
     for (i, m) in ms.iter().enumerate() {
         let Some(t) = ts(m) else { continue };
-        let (Some(phi), Some(s), Some(b), Some(ct), Some(k)) =
-            (t.col("volume_fraction"), t.col("stretching"), t.col("bending"), t.col("contact"), t.col("kinetic"))
-        else {
+        let (Some(phi), Some(s), Some(b), Some(ct), Some(k)) = (
+            t.col("volume_fraction"),
+            t.col("stretching"),
+            t.col("bending"),
+            t.col("contact"),
+            t.col("kinetic"),
+        ) else {
             continue;
         };
         let def: Vec<f64> = s.iter().zip(&b).map(|(a, b)| a + b).collect();
@@ -215,13 +244,32 @@ pub fn energies(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let (mf, sf) = mean_se(&fc);
     let q = "thesis §4.2: \"The energy of sheet-sheet contacts grows fast … but remains however small compared to the total deformation energy\"";
     rows.push(
-        Cmp::new("E_contact / E_deformation at Φ = 0.3 (mean of seeds)", mc, 0.0, Tol::Abs(0.1), "'small compared to' read as < 10%", q)
-            .note(&format!("± {sc:.2e} (se over seeds)")),
+        Cmp::new(
+            "E_contact / E_deformation at Φ = 0.3 (mean of seeds)",
+            mc,
+            0.0,
+            Tol::Abs(0.1),
+            "'small compared to' read as < 10%",
+            q,
+        )
+        .note(&format!("± {sc:.2e} (se over seeds)")),
     );
-    rows.push(Cmp::info("largest kinetic energy / final deformation energy", mk, "fluctuates (bucklings), thesis: qualitative"));
-    rows.push(Cmp::info("Φ at the first sheet–sheet contact", mf, &format!("± {sf:.3}; thesis fig. 4.3 marks it, no number")));
-    let f1 = ctx.chart("energies_vs_phi", &c, "deformation, contact and kinetic energies vs Φ (first seed)")?;
-    Ok(Page {
+    rows.push(Cmp::info(
+        "largest kinetic energy / final deformation energy",
+        mk,
+        "fluctuates (bucklings), thesis: qualitative",
+    ));
+    rows.push(Cmp::info(
+        "Φ at the first sheet–sheet contact",
+        mf,
+        &format!("± {sf:.3}; thesis fig. 4.3 marks it, no number"),
+    ));
+    let f1 = ctx.chart(
+        "energies_vs_phi",
+        &c,
+        "deformation, contact and kinetic energies vs Φ (first seed)",
+    )?;
+    Ok(with_status(&ms, Page {
         title: "energies during crumpling (fig. 4.3)".into(),
         summary: "Elastic Seung sheets with triangle contacts crumpled in the shrinking shell; the deformation (stretching + bending), contact and kinetic energies of the time series vs Φ.".into(),
         scaling: scaling_text(lh, ms.len()),
@@ -230,16 +278,25 @@ pub fn energies(ctx: &mut Ctx) -> Result<Page, ReproError> {
         configs,
         notes: vec!["The thesis uses the beam model; this is the Seung model (the two agree within ~30% in crumpling energy, §3.2; README compares them).".into()],
         ..Default::default()
-    })
+    }))
 }
 
 /// `scaling`: thesis fig. 4.6.
 pub fn scaling(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let (lh, ms) = elastic(ctx)?;
     let configs = copy_configs(ctx, &ms)?;
-    let p: Vec<f64> = ms.iter().map(|m| num(&m.analysis["timeseries"]["energy_exponent"]["fit"]["slope"])).collect();
-    let al: Vec<f64> = ms.iter().map(|m| num(&m.analysis["facet_size_series"]["alpha"]["fit"]["slope"])).collect();
-    let npts: Vec<f64> = ms.iter().map(|m| num(&m.analysis["facet_size_series"]["alpha"]["fit"]["points"])).collect();
+    let p: Vec<f64> = ms
+        .iter()
+        .map(|m| num(&m.analysis["timeseries"]["energy_exponent"]["fit"]["slope"]))
+        .collect();
+    let al: Vec<f64> = ms
+        .iter()
+        .map(|m| num(&m.analysis["facet_size_series"]["alpha"]["fit"]["slope"]))
+        .collect();
+    let npts: Vec<f64> = ms
+        .iter()
+        .map(|m| num(&m.analysis["facet_size_series"]["alpha"]["fit"]["points"]))
+        .collect();
     let range = &ms[0].analysis["timeseries"]["energy_exponent"]["range_radius_ratio"];
     let (lo, hi) = (num(&range[0]), num(&range[1]));
     let (mp, sp) = mean_se(&p);
@@ -248,11 +305,25 @@ pub fn scaling(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let qa = "thesis §4.2: \"we find that α_el ≈ 1.65 for R < 0.4R0\" (fig. 4.6a)";
     let narrow = hi / lo < 1.5;
     let mut rows = vec![
-        Cmp::new(&format!("energy exponent p over R/R0 {lo:.3}–{hi:.3} (mean of seeds)"), mp, -2.83, Tol::Abs(0.11), "the thesis' error bar", q)
-            .note(&format!("± {sp:.3} (se over seeds); per seed {p:.3?}")),
+        Cmp::new(
+            &format!("energy exponent p over R/R0 {lo:.3}–{hi:.3} (mean of seeds)"),
+            mp,
+            -2.83,
+            Tol::Abs(0.11),
+            "the thesis' error bar",
+            q,
+        )
+        .note(&format!("± {sp:.3} (se over seeds); per seed {p:.3?}")),
     ];
-    let arow = Cmp::new("facet size exponent α (mean of seeds)", ma, 1.65, printed(2), "printed precision (no error bar given)", qa)
-        .note(&format!("± {sa:.3}; snapshots in range per seed {npts:?}"));
+    let arow = Cmp::new(
+        "facet size exponent α (mean of seeds)",
+        ma,
+        1.65,
+        printed(2),
+        "printed precision (no error bar given)",
+        qa,
+    )
+    .note(&format!("± {sa:.3}; snapshots in range per seed {npts:?}"));
     rows.push(if npts.iter().all(|n| *n >= 3.0) {
         arow
     } else {
@@ -262,7 +333,9 @@ pub fn scaling(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let mut wide = Vec::new();
     for m in ms.iter() {
         if let Some(t) = ts(m) {
-            let (Some(r), Some(s), Some(b)) = (t.col("radius_ratio"), t.col("stretching"), t.col("bending")) else { continue };
+            let (Some(r), Some(s), Some(b)) = (t.col("radius_ratio"), t.col("stretching"), t.col("bending")) else {
+                continue;
+            };
             let pts: Vec<(f64, f64)> = r
                 .iter()
                 .zip(s.iter().zip(&b))
@@ -280,9 +353,21 @@ pub fn scaling(ctx: &mut Ctx) -> Result<Page, ReproError> {
         }
     }
     let (mw, _) = mean_se(&wide);
-    rows.push(Cmp::info("energy exponent over R/R0 from the end to 0.6 (mean)", mw, "a wider range than the thesis', for information"));
-    let mut c = Chart::new("Fig. 4.6b: E = S + B vs R/R0").x_label("R / R0").y_label("E (J)").log_x().log_y();
-    let mut c2 = Chart::new("Fig. 4.6a: characteristic facet size").x_label("R / R0").y_label("facet size / L").log_x().log_y();
+    rows.push(Cmp::info(
+        "energy exponent over R/R0 from the end to 0.6 (mean)",
+        mw,
+        "a wider range than the thesis', for information",
+    ));
+    let mut c = Chart::new("Fig. 4.6b: E = S + B vs R/R0")
+        .x_label("R / R0")
+        .y_label("E (J)")
+        .log_x()
+        .log_y();
+    let mut c2 = Chart::new("Fig. 4.6a: characteristic facet size")
+        .x_label("R / R0")
+        .y_label("facet size / L")
+        .log_x()
+        .log_y();
     for m in ms.iter() {
         if let Some(t) = ts(m)
             && let (Some(r), Some(s), Some(b)) = (t.col("radius_ratio"), t.col("stretching"), t.col("bending"))
@@ -308,7 +393,14 @@ pub fn scaling(ctx: &mut Ctx) -> Result<Page, ReproError> {
         })
         .unwrap_or(1e-3)
     };
-    c = c.with(Series::function("thesis slope -2.83", lo.min(0.3), 0.6, 20, crate::plot::chart::AxisScale::Log10, move |r| e0 * (r / hi).powf(-2.83)));
+    c = c.with(Series::function(
+        "thesis slope -2.83",
+        lo.min(0.3),
+        0.6,
+        20,
+        crate::plot::chart::AxisScale::Log10,
+        move |r| e0 * (r / hi).powf(-2.83),
+    ));
     let f1 = ctx.chart("energy_vs_radius", &c, "E vs R/R0 of every seed with the thesis' slope")?;
     let f2 = ctx.chart("facet_size_vs_radius", &c2, "characteristic facet size / L vs R/R0")?;
     let mut notes = vec![format!(
@@ -317,7 +409,7 @@ pub fn scaling(ctx: &mut Ctx) -> Result<Page, ReproError> {
     if narrow {
         notes.push("The fit range spans less than a factor 1.5 in R: the exponent is the local slope near Φ = 0.3, not the scaling regime.".into());
     }
-    Ok(Page {
+    Ok(with_status(&ms, Page {
         title: "energy and facet-size scaling (fig. 4.6)".into(),
         summary: "E = S + B vs R/R0 and the characteristic facet size (mean run length of uniform sign of H along lattice rows) vs R/R0, fitted as by `crumple analyze`.".into(),
         scaling: scaling_text(lh, ms.len()),
@@ -326,15 +418,21 @@ pub fn scaling(ctx: &mut Ctx) -> Result<Page, ReproError> {
         configs,
         notes,
         ..Default::default()
-    })
+    }))
 }
 
 /// `focusing`: thesis fig. 4.2 / §4.1 applied to the crumpled sheets.
 pub fn focusing(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let (lh, ms) = elastic(ctx)?;
     let configs = copy_configs(ctx, &ms)?;
-    let sl: Vec<f64> = ms.iter().map(|m| num(&m.analysis["snapshot"]["focusing"]["fit"]["slope"])).collect();
-    let bs: Vec<f64> = ms.iter().map(|m| num(&m.analysis["snapshot"]["energies"]["bs_ratio"])).collect();
+    let sl: Vec<f64> = ms
+        .iter()
+        .map(|m| num(&m.analysis["snapshot"]["focusing"]["fit"]["slope"]))
+        .collect();
+    let bs: Vec<f64> = ms
+        .iter()
+        .map(|m| num(&m.analysis["snapshot"]["energies"]["bs_ratio"]))
+        .collect();
     let (ms_, ss) = mean_se(&sl);
     let (mb, sb) = mean_se(&bs);
     let rows = vec![
@@ -345,13 +443,28 @@ pub fn focusing(ctx: &mut Ctx) -> Result<Page, ReproError> {
     ];
     let mut figures = Vec::new();
     if let Some(m) = ms.first() {
-        ctx.copy(&m.dir.join("analysis/focusing.png"), "focusing.png", "φ_A(ε) of the first seed (from crumple analyze)")?;
-        ctx.copy(&m.dir.join("analysis/focusing.csv"), "focusing.csv", "the numbers of focusing.png")?;
-        ctx.copy(&m.dir.join("analysis/energy_map.png"), "energy_map.png", "log energy density map of the first seed")?;
+        ctx.copy(
+            &m.dir.join("analysis/focusing.png"),
+            "focusing.png",
+            "φ_A(ε) of the first seed (from crumple analyze)",
+        )?;
+        ctx.copy(
+            &m.dir.join("analysis/focusing.csv"),
+            "focusing.csv",
+            "the numbers of focusing.png",
+        )?;
+        ctx.copy(
+            &m.dir.join("analysis/energy_map.png"),
+            "energy_map.png",
+            "log energy density map of the first seed",
+        )?;
         figures.push(("focusing.png".to_string(), format!("φ_A(ε), {} (final state)", m.name)));
-        figures.push(("energy_map.png".to_string(), format!("log₁₀ energy density, {} (final state)", m.name)));
+        figures.push((
+            "energy_map.png".to_string(),
+            format!("log₁₀ energy density, {} (final state)", m.name),
+        ));
     }
-    Ok(Page {
+    Ok(with_status(&ms, Page {
         title: "energy focusing in crumpled sheets".into(),
         summary: "The area fraction φ_A(ε) with energy density above ε in the final crumpled states, fitted between φ_A = 0.5 and 0.01 as by `crumple analyze`. The thesis shows this for a single ridge (fig. 4.2); the single-ridge case is `ridge-focusing` (needs issue 7).".into(),
         scaling: scaling_text(lh, ms.len()),
@@ -359,7 +472,7 @@ pub fn focusing(ctx: &mut Ctx) -> Result<Page, ReproError> {
         figures,
         configs,
         ..Default::default()
-    })
+    }))
 }
 
 /// `facets`: thesis fig. 4.10.
@@ -387,23 +500,38 @@ pub fn facets(ctx: &mut Ctx) -> Result<Page, ReproError> {
     );
     let q = "thesis fig. 4.10: \"for elastic sheets are μ = −2.90 and σ = 0.52 … gamma distribution fit … a = 4.0 and b = 0.015\" (L/h = 1000, six sheets at R/R0 = 0.18)";
     let rows = vec![
-        Cmp::new("lognormal μ (mean of seeds)", mu, -2.90, printed(2), "printed precision", q).not_comparable(&format!("± {smu:.2}; too few, too large facets at this size")),
+        Cmp::new(
+            "lognormal μ (mean of seeds)",
+            mu,
+            -2.90,
+            printed(2),
+            "printed precision",
+            q,
+        )
+        .not_comparable(&format!("± {smu:.2}; too few, too large facets at this size")),
         Cmp::new("lognormal σ", sg, 0.52, printed(2), "printed precision", q).not_comparable(&format!("± {ssg:.2}")),
         Cmp::new("gamma a", ga, 4.0, printed(1), "printed precision", q).not_comparable(&format!("± {sga:.2}")),
     ];
     let mut figures = Vec::new();
     if let Some(m) = ms.first() {
         for (f, c) in [
-            ("facet_sizes.png", "facet size histogram with the lognormal and gamma fits"),
+            (
+                "facet_sizes.png",
+                "facet size histogram with the lognormal and gamma fits",
+            ),
             ("facets.png", "facet segmentation"),
             ("curvature_map.png", "mean curvature map"),
         ] {
             ctx.copy(&m.dir.join("analysis").join(f), f, c)?;
             figures.push((f.to_string(), format!("{c} ({}, final state)", m.name)));
         }
-        ctx.copy(&m.dir.join("analysis/facets.csv"), "facets.csv", "every facet of the first seed")?;
+        ctx.copy(
+            &m.dir.join("analysis/facets.csv"),
+            "facets.csv",
+            "every facet of the first seed",
+        )?;
     }
-    Ok(Page {
+    Ok(with_status(&ms, Page {
         title: "facet size distribution (fig. 4.10)".into(),
         summary: "Facets segmented from the sign of H with the watershed (§4.3), x = √area/L, x < 1/100 dropped; lognormal and gamma maximum-likelihood fits, as by `crumple analyze`.".into(),
         scaling: scaling_text(lh, ms.len()),
@@ -413,15 +541,21 @@ pub fn facets(ctx: &mut Ctx) -> Result<Page, ReproError> {
         cannot_show: Some(why),
         notes: vec!["Run with `--scale paper` (L/h = 1000, six seeds; hours on many cores) for a comparable distribution; the stop would also have to be moved to R/R0 = 0.18 (`confinement.stop_radius_ratio`).".into()],
         ..Default::default()
-    })
+    }))
 }
 
 /// `fractal`: thesis fig. 4.11.
 pub fn fractal(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let h = 1e-4;
-    let sizes: Vec<usize> = [30.0, 40.0, 55.0, 75.0].iter().map(|l| ((l * ctx.scale).round() as usize).max(8)).collect();
+    let sizes: Vec<usize> = [30.0, 40.0, 55.0, 75.0]
+        .iter()
+        .map(|l| ((l * ctx.scale).round() as usize).max(8))
+        .collect();
     let seeds = [1u64, 2];
-    let key = format!("fractal-{}", sizes.iter().map(|s| s.to_string()).collect::<Vec<_>>().join("-"));
+    let key = format!(
+        "fractal-{}",
+        sizes.iter().map(|s| s.to_string()).collect::<Vec<_>>().join("-")
+    );
     let dir = ctx.runs_dir()?.join(&key);
     let mut members = Vec::new();
     for &lh in &sizes {
@@ -456,7 +590,9 @@ pub fn fractal(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let mut series = Vec::new();
     for m in ms.iter() {
         let Some(t) = ts(m) else { continue };
-        let (Some(f), Some(r)) = (t.col("force"), t.col("radius_ratio")) else { continue };
+        let (Some(f), Some(r)) = (t.col("force"), t.col("radius_ratio")) else {
+            continue;
+        };
         let fmax = f.iter().cloned().fold(0.0, f64::max);
         fmax_all = fmax_all.min(fmax);
         let cfg = Config::from_toml(crate::analyze::input::config_part(
@@ -485,8 +621,20 @@ pub fn fractal(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let se_d = 2.0 * se_p / (p * p);
     let q = "thesis fig. 4.11: \"a fractal dimension of D_el = 2.50 ± 0.03 for elastic sheets\" (sheets of 1–100 cm², h = 0.1 mm, Y = 1 GPa, at 50 N)";
     let rows = vec![
-        Cmp::new("fractal dimension D (R ~ L^(2/D))", dd, 2.50, Tol::Abs(0.03), "the thesis' error bar", q).note(&format!("± {se_d:.3} (line fit over {} runs)", pts.len())),
-        Cmp::info("confining force at which R is read (N)", force, "half the largest force every run reached (thesis: 50 N)"),
+        Cmp::new(
+            "fractal dimension D (R ~ L^(2/D))",
+            dd,
+            2.50,
+            Tol::Abs(0.03),
+            "the thesis' error bar",
+            q,
+        )
+        .note(&format!("± {se_d:.3} (line fit over {} runs)", pts.len())),
+        Cmp::info(
+            "confining force at which R is read (N)",
+            force,
+            "half the largest force every run reached (thesis: 50 N)",
+        ),
     ];
     let _ = Path::new(&dir);
     let lxs: Vec<f64> = pts.iter().map(|p| p.0).collect();
@@ -498,10 +646,28 @@ pub fn fractal(ctx: &mut Ctx) -> Result<Page, ReproError> {
         .log_x()
         .log_y()
         .with(Series::markers("runs", &lxs, &rys))
-        .with(Series::function(&format!("fit D = {dd:.2}"), lxs[0], lxs[lxs.len() - 1], 20, crate::plot::chart::AxisScale::Log10, move |l| r0 * (l / l0).powf(p)))
-        .with(Series::function("D = 2.5", lxs[0], lxs[lxs.len() - 1], 20, crate::plot::chart::AxisScale::Log10, move |l| r0 * (l / l0).powf(0.8)));
-    let f1 = ctx.chart("fractal_dimension", &c, "R at the common force vs L with the fit and the thesis' D = 2.5")?;
-    Ok(Page {
+        .with(Series::function(
+            &format!("fit D = {dd:.2}"),
+            lxs[0],
+            lxs[lxs.len() - 1],
+            20,
+            crate::plot::chart::AxisScale::Log10,
+            move |l| r0 * (l / l0).powf(p),
+        ))
+        .with(Series::function(
+            "D = 2.5",
+            lxs[0],
+            lxs[lxs.len() - 1],
+            20,
+            crate::plot::chart::AxisScale::Log10,
+            move |l| r0 * (l / l0).powf(0.8),
+        ));
+    let f1 = ctx.chart(
+        "fractal_dimension",
+        &c,
+        "R at the common force vs L with the fit and the thesis' D = 2.5",
+    )?;
+    Ok(with_status(&ms, Page {
         title: "fractal dimension (fig. 4.11)".into(),
         summary: "Elastic sheets of several sizes (fixed h, a = h) crumpled to Φ = 0.35; R read where the confining force last rises through a common force; D = 2/p from R ~ L^p.".into(),
         scaling: format!("L/h = {sizes:?} (0.09–0.56 cm²), 2 seeds each, against the thesis' 1–100 cm² (L/h = 100–1000) at 50 N. `--scale` multiplies L/h; `--scale paper` gives L/h 400–1000."),
@@ -510,7 +676,7 @@ pub fn fractal(ctx: &mut Ctx) -> Result<Page, ReproError> {
         configs,
         notes: vec!["The common force is below the thesis' 50 N because the smallest sheets do not reach 50 N by Φ = 0.35; a factor 2.5 in L is a short lever arm for an exponent.".into()],
         ..Default::default()
-    })
+    }))
 }
 
 /// `cone-folds`: thesis fig. 4.4 (pictures).
@@ -519,7 +685,10 @@ pub fn cone_folds(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let h = 1e-4;
     let base = |kind: &str| -> Result<String, ReproError> {
         let mut keys = vec![
-            ("title", format!("\"crumple reproduce cone-folds: {kind} sheet L/h = {lh}\"")),
+            (
+                "title",
+                format!("\"crumple reproduce cone-folds: {kind} sheet L/h = {lh}\""),
+            ),
             ("sheet.side", format!("{:e}", lh as f64 * h)),
             ("sheet.nodes_across", format!("{}", lh + 1)),
             ("confinement.stop_volume_fraction", "0.45".into()),
@@ -533,7 +702,10 @@ pub fn cone_folds(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let ms = ensemble(
         ctx,
         &format!("cone-folds-Lh{lh}"),
-        vec![("elastic".into(), base("elastic")?), ("plastic".into(), base("plastic")?)],
+        vec![
+            ("elastic".into(), base("elastic")?),
+            ("plastic".into(), base("plastic")?),
+        ],
         AnalyzeOptions {
             series: false,
             ..Default::default()
@@ -545,7 +717,9 @@ pub fn cone_folds(ctx: &mut Ctx) -> Result<Page, ReproError> {
     for m in ms.iter() {
         // the snapshot nearest R/R0 = 0.44 and the final one
         let Some(t) = ts(m) else { continue };
-        let (Some(step), Some(r)) = (t.col("step"), t.col("radius_ratio")) else { continue };
+        let (Some(step), Some(r)) = (t.col("step"), t.col("radius_ratio")) else {
+            continue;
+        };
         let mut snaps: Vec<(u64, PathBuf)> = std::fs::read_dir(m.dir.join("snapshots"))
             .map_err(super::io(&m.dir))?
             .filter_map(|e| e.ok().map(|e| e.path()))
@@ -553,7 +727,10 @@ pub fn cone_folds(ctx: &mut Ctx) -> Result<Page, ReproError> {
             .collect();
         snaps.sort();
         let rr_of = |s: u64| crate::analyze::input::interpolate(&step, &r, s as f64);
-        let pick = snaps.iter().min_by(|a, b| (rr_of(a.0) - 0.44).abs().total_cmp(&(rr_of(b.0) - 0.44).abs())).cloned();
+        let pick = snaps
+            .iter()
+            .min_by(|a, b| (rr_of(a.0) - 0.44).abs().total_cmp(&(rr_of(b.0) - 0.44).abs()))
+            .cloned();
         let last = snaps.last().cloned();
         for (tag, s) in [("r044", pick), ("final", last)] {
             let Some((st, file)) = s else { continue };
@@ -575,7 +752,7 @@ pub fn cone_folds(ctx: &mut Ctx) -> Result<Page, ReproError> {
             rows.push(Cmp::info(&format!("{}: final R/R0", m.name), w, ""));
         }
     }
-    Ok(Page {
+    Ok(with_status(&ms, Page {
         title: "cone then folds vs random crumpling (fig. 4.4, pictures)".into(),
         summary: "An elastic Seung sheet and an elasto-plastic beam-model sheet (σ_y/Y = 0.01) crumpled in the shell; 3D pictures at R/R0 ≈ 0.44 and at the end. The thesis' figure is pictures: there is no number to compare, so the verdict is 'not comparable' by construction — look at the pictures.".into(),
         scaling: format!("L/h = {lh} (thesis: L/h ≈ 1000), a = h, to Φ = 0.45 (R/R0 = 0.25 of the thesis is beyond Φ = 1 at this size)."),
@@ -584,7 +761,7 @@ pub fn cone_folds(ctx: &mut Ctx) -> Result<Page, ReproError> {
         configs,
         cannot_show: Some(format!("R/R0 = 0.25 (fig. 4.4b, d) cannot be reached at L/h = {lh}; the final pictures are at Φ = 0.45")),
         ..Default::default()
-    })
+    }))
 }
 
 /// `energy-maps`: thesis fig. 4.8 (frictionless vs friction; the plastic row needs beam energy fields).
@@ -595,7 +772,10 @@ pub fn energy_maps(ctx: &mut Ctx) -> Result<Page, ReproError> {
         with_keys(
             DEFAULT_CONFIG,
             &[
-                ("title", format!("\"crumple reproduce energy-maps: mu = {mu}, L/h = {lh}\"")),
+                (
+                    "title",
+                    format!("\"crumple reproduce energy-maps: mu = {mu}, L/h = {lh}\""),
+                ),
                 ("sheet.side", format!("{:e}", lh as f64 * h)),
                 ("sheet.nodes_across", format!("{}", lh + 1)),
                 ("contacts.friction", format!("{mu:?}")),
@@ -616,7 +796,9 @@ pub fn energy_maps(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let mut e = Vec::new();
     for m in ms.iter() {
         let Some(t) = ts(m) else { continue };
-        let (Some(step), Some(phi)) = (t.col("step"), t.col("volume_fraction")) else { continue };
+        let (Some(step), Some(phi)) = (t.col("step"), t.col("volume_fraction")) else {
+            continue;
+        };
         let mut snaps: Vec<(u64, PathBuf)> = std::fs::read_dir(m.dir.join("snapshots"))
             .map_err(super::io(&m.dir))?
             .filter_map(|e| e.ok().map(|e| e.path()))
@@ -624,7 +806,10 @@ pub fn energy_maps(ctx: &mut Ctx) -> Result<Page, ReproError> {
             .collect();
         snaps.sort();
         let phi_of = |s: u64| crate::analyze::input::interpolate(&step, &phi, s as f64);
-        let early = snaps.iter().min_by(|a, b| (phi_of(a.0) - 0.03).abs().total_cmp(&(phi_of(b.0) - 0.03).abs())).cloned();
+        let early = snaps
+            .iter()
+            .min_by(|a, b| (phi_of(a.0) - 0.03).abs().total_cmp(&(phi_of(b.0) - 0.03).abs()))
+            .cloned();
         for (tag, s) in [("phi003", early), ("final", snaps.last().cloned())] {
             let Some((st, file)) = s else { continue };
             let out = ctx.runs_dir()?.join(format!(".maps-{}-{tag}", m.name));
@@ -637,18 +822,28 @@ pub fn energy_maps(ctx: &mut Ctx) -> Result<Page, ReproError> {
             };
             analyze(&m.dir, &o).map_err(|e| ReproError::Failed(format!("{}: {e}", m.name)))?;
             let name = format!("energy_map_{}_{tag}.png", m.name);
-            ctx.copy(&out.join("energy_map.png"), &name, "log₁₀ energy density in material coordinates")?;
+            ctx.copy(
+                &out.join("energy_map.png"),
+                &name,
+                "log₁₀ energy density in material coordinates",
+            )?;
             let _ = std::fs::remove_dir_all(&out);
             figures.push((name, format!("{} at Φ = {:.3} (step {st})", m.name, phi_of(st))));
         }
-        e.push(num(&m.analysis["timeseries"]["final"]["stretching"]) + num(&m.analysis["timeseries"]["final"]["bending"]));
+        e.push(
+            num(&m.analysis["timeseries"]["final"]["stretching"]) + num(&m.analysis["timeseries"]["final"]["bending"]),
+        );
     }
     let rows = if e.len() == 2 {
-        vec![Cmp::info("E(μ = 0.5) / E(μ = 0) at Φ = 0.3", e[1] / e[0], "thesis: friction gives 'higher stiffness and energy', qualitative only (§4.2)")]
+        vec![Cmp::info(
+            "E(μ = 0.5) / E(μ = 0) at Φ = 0.3",
+            e[1] / e[0],
+            "thesis: friction gives 'higher stiffness and energy', qualitative only (§4.2)",
+        )]
     } else {
         Vec::new()
     };
-    Ok(Page {
+    Ok(with_status(&ms, Page {
         title: "energy maps with friction (fig. 4.8)".into(),
         summary: "log₁₀ energy-density maps in material coordinates of a frictionless and a μ = 0.5 elastic Seung sheet, mildly (Φ ≈ 0.03) and strongly crumpled (the final state). The thesis' figure is qualitative.".into(),
         scaling: format!("L/h = {lh} (thesis ≈ 1000), final Φ = 0.3 (thesis 0.7, not reachable here)."),
@@ -657,5 +852,5 @@ pub fn energy_maps(ctx: &mut Ctx) -> Result<Page, ReproError> {
         configs,
         cannot_show: Some("the elasto-plastic row of fig. 4.8 is missing: `crumple analyze` gives zero energy fields for beam-model snapshots (they do not store orientations); Φ = 0.7 is not reached".into()),
         ..Default::default()
-    })
+    }))
 }

@@ -18,8 +18,8 @@
 mod crumpling;
 mod page;
 mod rod_ids;
-mod thermal;
 mod theory_ids;
+mod thermal;
 
 pub use page::{Cmp, Page, Tol, Verdict};
 
@@ -458,7 +458,10 @@ pub fn select(ids: &[String]) -> Result<Vec<Entry>, ReproError> {
             )));
         };
         if let Runner::Unavailable(why) = e.runner {
-            return Err(ReproError::Input(format!("`{id}` ({}) is not available: {why}", e.source)));
+            return Err(ReproError::Input(format!(
+                "`{id}` ({}) is not available: {why}",
+                e.source
+            )));
         }
         if !out.iter().any(|o| o.id == e.id) {
             out.push(*e);
@@ -474,7 +477,10 @@ pub fn check_out(out: &Path, overwrite: bool) -> Result<(), ReproError> {
         return Ok(());
     }
     if !out.is_dir() {
-        return Err(ReproError::Input(format!("output {} exists and is not a folder", out.display())));
+        return Err(ReproError::Input(format!(
+            "output {} exists and is not a folder",
+            out.display()
+        )));
     }
     let empty = std::fs::read_dir(out).map_err(io(out))?.next().is_none();
     if empty {

@@ -111,7 +111,9 @@ impl Cmp {
 
     /// The row's verdict.
     pub fn verdict(&self) -> RowVerdict {
-        let Some(p) = self.published else { return RowVerdict::Info };
+        let Some(p) = self.published else {
+            return RowVerdict::Info;
+        };
         if !self.comparable {
             return RowVerdict::NotComparable;
         }
@@ -293,7 +295,10 @@ fn md_escape(s: &str) -> String {
 }
 
 fn html_escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 /// Writes `index.md` and `index.html` of one result into `dir`.
@@ -387,7 +392,11 @@ pub fn write_page(dir: &Path, e: &Entry, p: &Page) -> Result<(), ReproError> {
         p.seconds
     );
     if let Some(err) = &p.error {
-        let _ = writeln!(h, "<p><strong>The computation failed:</strong> {}</p>", html_escape(err));
+        let _ = writeln!(
+            h,
+            "<p><strong>The computation failed:</strong> {}</p>",
+            html_escape(err)
+        );
     }
     if let Some(c) = &p.cannot_show {
         let _ = writeln!(
@@ -557,10 +566,51 @@ pub fn write_index(root: &Path, rows: &[IndexRow], opts: &Options) -> Result<(),
     for (name, bytes) in [
         ("index.md", md.into_bytes()),
         ("index.html", h.into_bytes()),
-        (RESULTS_JSON, serde_json::to_string_pretty(&j).unwrap_or_default().into_bytes()),
+        (
+            RESULTS_JSON,
+            serde_json::to_string_pretty(&j).unwrap_or_default().into_bytes(),
+        ),
     ] {
         let p = root.join(name);
         crate::output::write_atomic(&p, &bytes).map_err(io(&p))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn row_verdicts() {
+        let c = |ours: f64, tol: Tol| Cmp::new("q", ours, 2.0, tol, "", "");
+        assert_eq!(c(2.004, printed(2)).verdict(), RowVerdict::Agree);
+        assert_eq!(c(2.006, printed(2)).verdict(), RowVerdict::Differ);
+        assert_eq!(c(2.19, Tol::Rel(0.1)).verdict(), RowVerdict::Agree);
+        assert_eq!(c(2.21, Tol::Rel(0.1)).verdict(), RowVerdict::Differ);
+        assert_eq!(c(f64::NAN, Tol::Rel(0.1)).verdict(), RowVerdict::Differ);
+        assert_eq!(
+            c(9.0, Tol::Rel(0.1)).not_comparable("small").verdict(),
+            RowVerdict::NotComparable
+        );
+        assert_eq!(Cmp::info("q", 1.0, "").verdict(), RowVerdict::Info);
+        assert!((c(2.2, Tol::None).rel_diff().unwrap() - 0.1).abs() < 1e-12);
+        let p = Page {
+            rows: vec![c(2.0, printed(1)), c(3.0, printed(1)), Cmp::info("i", 1.0, "")],
+            ..Default::default()
+        };
+        let v = p.verdict();
+        assert_eq!((v.agree, v.differ, v.not_comparable), (1, 1, 0));
+        assert_eq!(v.word(), "partly differs");
+    }
+
+    #[test]
+    fn numbers_and_escapes() {
+        assert_eq!(fmt_num(18.333107), "18.333");
+        assert_eq!(fmt_num(0.16267), "0.16267");
+        assert_eq!(fmt_num(-2.9), "-2.9000");
+        assert_eq!(fmt_num(1.5e-6), "1.5000e-6");
+        assert_eq!(html_escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
+        assert_eq!(md_escape("a|b"), "a\\|b");
+    }
 }

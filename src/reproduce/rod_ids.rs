@@ -42,7 +42,11 @@ pub fn pucker(ctx: &mut Ctx) -> Result<Page, ReproError> {
         eps_path: branch_path(),
         ..Default::default()
     });
-    ctx.write("cylinder_small_eps.csv", cy::to_csv(&small).as_bytes(), "small-ε states (θ_c, k_c, ξ, Σ vs ε)")?;
+    ctx.write(
+        "cylinder_small_eps.csv",
+        cy::to_csv(&small).as_bytes(),
+        "small-ε states (θ_c, k_c, ξ, Σ vs ε)",
+    )?;
     ctx.write("cylinder_branch.csv", cy::to_csv(&branch).as_bytes(), "large-ε branch")?;
     let mut rows = Vec::new();
     let src = "seed 001 §3 elastica solution (fig. 5), recomputed by theory::puckered_cylinder";
@@ -70,10 +74,22 @@ pub fn pucker(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let tc: Vec<f64> = small.points.iter().map(|q| q.theta_c).collect();
     let xi: Vec<f64> = small.points.iter().map(|q| q.xi).collect();
     let qs = "seed 001 §3: \"ξ ≈ bε^(4/3), the contact angle θ_c ≈ ε^(2/3)\"";
-    rows.push(
-        Cmp::new("d ln θ_c / d ln ε over ε = 0.035–0.1", log_slope(&e, &tc), 2.0 / 3.0, Tol::Abs(0.05), "asymptotic law; ε not ≪ 1 here", qs),
-    );
-    rows.push(Cmp::new("d ln ξ / d ln ε over ε = 0.035–0.1", log_slope(&e, &xi), 4.0 / 3.0, Tol::Abs(0.05), "asymptotic law; ε not ≪ 1 here", qs));
+    rows.push(Cmp::new(
+        "d ln θ_c / d ln ε over ε = 0.035–0.1",
+        log_slope(&e, &tc),
+        2.0 / 3.0,
+        Tol::Abs(0.05),
+        "asymptotic law; ε not ≪ 1 here",
+        qs,
+    ));
+    rows.push(Cmp::new(
+        "d ln ξ / d ln ε over ε = 0.035–0.1",
+        log_slope(&e, &xi),
+        4.0 / 3.0,
+        Tol::Abs(0.05),
+        "asymptotic law; ε not ≪ 1 here",
+        qs,
+    ));
     let with_arc: Vec<&cy::CylinderPoint> = branch.points.iter().filter(|q| q.contact_fraction > 0.05).collect();
     let k = with_arc.len();
     let loss = if k >= 2 {
@@ -83,10 +99,28 @@ pub fn pucker(ctx: &mut Ctx) -> Result<Page, ReproError> {
         f64::NAN
     };
     let ql = "seed 001 §3e: \"For ε ≳ 0.48, b³k_c/B < 0 … the system with a single symmetric fold is unstable when ε ≳ 0.48\"";
-    rows.push(Cmp::new("ε where k_c → 0 (rod, extrapolated)", loss, 0.48, printed(2), "printed precision", ql));
-    rows.push(Cmp::new("ε where k_c = 0 (theory)", pc::force_free_point().eps, 0.48, printed(2), "printed precision", ql));
+    rows.push(Cmp::new(
+        "ε where k_c → 0 (rod, extrapolated)",
+        loss,
+        0.48,
+        printed(2),
+        "printed precision",
+        ql,
+    ));
+    rows.push(Cmp::new(
+        "ε where k_c = 0 (theory)",
+        pc::force_free_point().eps,
+        0.48,
+        printed(2),
+        "printed precision",
+        ql,
+    ));
     if let Some(q) = branch.points.iter().find(|q| !q.stable) {
-        rows.push(Cmp::info("first unstable state (rod), ε", q.eps_eff, "Hessian indefinite"));
+        rows.push(Cmp::info(
+            "first unstable state (rod), ε",
+            q.eps_eff,
+            "Hessian indefinite",
+        ));
     }
     // fig. 5: θ_c and ε^(4/3) b³k_c/B vs ε
     let be: Vec<f64> = branch.points.iter().map(|q| q.eps_eff).collect();
@@ -113,7 +147,11 @@ pub fn pucker(ctx: &mut Ctx) -> Result<Page, ReproError> {
             &th_curve.iter().map(|t| t.0).collect::<Vec<_>>(),
             &th_curve.iter().map(|t| t.2).collect::<Vec<_>>(),
         ));
-    let f1 = ctx.chart("pucker", &c, "θ_c and ε^(4/3) b³k_c/B vs ε: rod model (markers) and theory (lines)")?;
+    let f1 = ctx.chart(
+        "pucker",
+        &c,
+        "θ_c and ε^(4/3) b³k_c/B vs ε: rod model (markers) and theory (lines)",
+    )?;
     let cfg = format!(
         "# crumple reproduce pucker: rod::cylinder::CylinderParams (defaults) with\nn_seg = {n}\nsmall_eps_path = {small_eps:?}\nbranch_path = {:?}\n",
         branch_path()
@@ -149,9 +187,17 @@ fn bilateral_run(ctx: &mut Ctx) -> BilateralResult {
 pub fn bilateral_t(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let r = bilateral_run(ctx);
     let p = &r.params;
-    ctx.write("bilateral_points.csv", bi::points_csv(&r).as_bytes(), "T(Δ), motifs, state per step")?;
+    ctx.write(
+        "bilateral_points.csv",
+        bi::points_csv(&r).as_bytes(),
+        "T(Δ), motifs, state per step",
+    )?;
     ctx.write("bilateral_snaps.csv", bi::snaps_csv(&r).as_bytes(), "snap-throughs")?;
-    ctx.write("bilateral_shapes.csv", bi::shapes_csv(&r).as_bytes(), "shapes (delta,node,x,y)")?;
+    ctx.write(
+        "bilateral_shapes.csv",
+        bi::shapes_csv(&r).as_bytes(),
+        "shapes (delta,node,x,y)",
+    )?;
     let mut rows = Vec::new();
     let q6 = "seed 002 eq. 6: T(Δ) ≃ (BW/h²)(4πΔ/(3hn))², \"quantitatively describes the experiments\" (fig. 5)";
     for b in r.branch_fits() {
@@ -185,9 +231,17 @@ pub fn bilateral_t(ctx: &mut Ctx) -> Result<Page, ReproError> {
         rows.push(Cmp::info("first S-shape, Δ/L0", d / p.l0, ""));
     }
     if let Some(d) = r.first_delta(ShapeState::YinYang) {
-        rows.push(Cmp::info("first Yin-Yang, Δ/L0", d / p.l0, "the Yin-Yang appears without friction"));
+        rows.push(Cmp::info(
+            "first Yin-Yang, Δ/L0",
+            d / p.l0,
+            "the Yin-Yang appears without friction",
+        ));
     }
-    rows.push(Cmp::info("largest |dE/dΔ / T − 1| on smooth steps", r.work_check(), "T is the energy's derivative"));
+    rows.push(Cmp::info(
+        "largest |dE/dΔ / T − 1| on smooth steps",
+        r.work_check(),
+        "T is the energy's derivative",
+    ));
     let th_ = th::t_h(p.bw, p.h_eff());
     let x: Vec<f64> = r.points.iter().map(|q| q.delta / p.l0).collect();
     let y: Vec<f64> = r.points.iter().map(|q| q.t / th_).collect();
@@ -199,13 +253,22 @@ pub fn bilateral_t(ctx: &mut Ctx) -> Result<Page, ReproError> {
     for n in 1..=4u32 {
         let he = p.h_eff();
         let (bw, l0) = (p.bw, p.l0);
-        c = c.with(Series::function(&format!("eq. 6, n = {n}"), 1e-3, xmax.min(0.2), 100, AxisScale::Linear, move |d| {
-            th::tension(bw, d * l0, n, he) / th::t_h(bw, he)
-        }));
+        c = c.with(Series::function(
+            &format!("eq. 6, n = {n}"),
+            1e-3,
+            xmax.min(0.2),
+            100,
+            AxisScale::Linear,
+            move |d| th::tension(bw, d * l0, n, he) / th::t_h(bw, he),
+        ));
     }
     let c = c.y_range(0.0, y.iter().cloned().fold(0.0, f64::max) * 1.1);
     let f1 = ctx.chart("tension", &c, "T(Δ)/T_h of the rod model with eq. 6 for n = 1–4")?;
-    ctx.write("config.txt", format!("# crumple reproduce bilateral-t: rod::bilateral::BilateralParams\n{p:#?}\n").as_bytes(), "rod parameters")?;
+    ctx.write(
+        "config.txt",
+        format!("# crumple reproduce bilateral-t: rod::bilateral::BilateralParams\n{p:#?}\n").as_bytes(),
+        "rod parameters",
+    )?;
     Ok(Page {
         title: "T(Δ) under bilateral confinement".into(),
         summary: "The seed-002 sheet (E = 5 GPa, t = 120 µm, W = 20 cm, L0 = 23.5 cm) compressed between walls at h/L0 = 0.1 by quasi-static continuation (`crumple rod bilateral`); T on each regular n-motif branch against eq. 6 and against the exact elastica of the free segments.".into(),
@@ -247,7 +310,11 @@ fn sweep(ctx: &mut Ctx) -> Result<Rc<Vec<BilateralResult>>, ReproError> {
 
 fn sweep_files(ctx: &mut Ctx, res: &[BilateralResult]) -> Result<Vec<bi::SweepRow>, ReproError> {
     let rows = bi::sweep_rows(res);
-    ctx.write("sweep.csv", crate::rod::commands::sweep_csv(&rows).as_bytes(), "one line per gap")?;
+    ctx.write(
+        "sweep.csv",
+        crate::rod::commands::sweep_csv(&rows).as_bytes(),
+        "one line per gap",
+    )?;
     let base = &res[0].params;
     ctx.write(
         "config.txt",
@@ -290,8 +357,12 @@ pub fn motifs(ctx: &mut Ctx) -> Result<Page, ReproError> {
         .y_label("(Delta/L0)(2/3)(h/L0)^-2")
         .log_y()
         .with(Series::markers("rod model, all gaps", &xs, &ys))
-        .with(Series::function("n + 2n^2", 1.0, nmax, 50, AxisScale::Linear, |n| n + 2.0 * n * n))
-        .with(Series::function("n + 4n^2", 1.0, nmax, 50, AxisScale::Linear, |n| n + 4.0 * n * n));
+        .with(Series::function("n + 2n^2", 1.0, nmax, 50, AxisScale::Linear, |n| {
+            n + 2.0 * n * n
+        }))
+        .with(Series::function("n + 4n^2", 1.0, nmax, 50, AxisScale::Linear, |n| {
+            n + 4.0 * n * n
+        }));
     let f1 = ctx.chart("transitions", &c, "transitions against the eq. 7 bounds")?;
     Ok(Page {
         title: "motif thresholds (eq. 7)".into(),
@@ -322,11 +393,32 @@ pub fn nmax(ctx: &mut Ctx) -> Result<Page, ReproError> {
         ));
     }
     let (c, c2, beta) = bi::fit_n_max(&srows);
-    rows.push(Cmp::new("prefactor c of n_max = c (h/L0)^(−5/6)", c, 0.3, printed(1), "printed precision", q));
-    rows.push(Cmp::new("free power-law exponent", beta, -5.0 / 6.0, Tol::Abs(0.1), "0.1, our choice (6 gaps)", q).note(&format!("prefactor {c2:.3}")));
+    rows.push(Cmp::new(
+        "prefactor c of n_max = c (h/L0)^(−5/6)",
+        c,
+        0.3,
+        printed(1),
+        "printed precision",
+        q,
+    ));
+    rows.push(
+        Cmp::new(
+            "free power-law exponent",
+            beta,
+            -5.0 / 6.0,
+            Tol::Abs(0.1),
+            "0.1, our choice (6 gaps)",
+            q,
+        )
+        .note(&format!("prefactor {c2:.3}")),
+    );
     rows.push(Cmp::new(
         "n_max at h/L0 = 0.2",
-        srows.iter().find(|r| (r.h_over_l0 - 0.2).abs() < 1e-9).map(|r| r.n_max as f64).unwrap_or(f64::NAN),
+        srows
+            .iter()
+            .find(|r| (r.h_over_l0 - 0.2).abs() < 1e-9)
+            .map(|r| r.n_max as f64)
+            .unwrap_or(f64::NAN),
         1.0,
         Tol::Abs(0.0),
         "exact",
@@ -340,7 +432,14 @@ pub fn nmax(ctx: &mut Ctx) -> Result<Page, ReproError> {
         .log_x()
         .log_y()
         .with(Series::markers("rod model", &hx, &ny))
-        .with(Series::function("0.3 (h/L0)^-5/6", 0.04, 0.3, 50, AxisScale::Log10, |x| 0.3 * x.powf(-5.0 / 6.0)));
+        .with(Series::function(
+            "0.3 (h/L0)^-5/6",
+            0.04,
+            0.3,
+            50,
+            AxisScale::Log10,
+            |x| 0.3 * x.powf(-5.0 / 6.0),
+        ));
     let f1 = ctx.chart("n_max", &ch, "largest motif count vs the gap")?;
     Ok(Page {
         title: "n_max vs h/L0 (fig. 6)".into(),
@@ -369,7 +468,11 @@ pub fn tmax(ctx: &mut Ctx) -> Result<Page, ReproError> {
             "20%: no error bar is given; our reading",
             "seed 002 fig. 8: T_max ∝ T_YY = BW/(L0^(1/3) h^(5/3)) \"with a multiplicative constant 37\" (small h/L0)",
         );
-        rows.push(if small { row } else { row.not_comparable("h/L0 ≥ 0.2: T_max saturates (∝ T_L0), the law is for small h/L0") });
+        rows.push(if small {
+            row
+        } else {
+            row.not_comparable("h/L0 ≥ 0.2: T_max saturates (∝ T_L0), the law is for small h/L0")
+        });
         let drow = Cmp::new(
             &format!("Δ/L0 at T_max, h/L0 = {}", r.h_over_l0),
             r.delta_tmax,
@@ -378,7 +481,11 @@ pub fn tmax(ctx: &mut Ctx) -> Result<Page, ReproError> {
             "20%: no error bar is given",
             "seed 002 eq. 13 / fig. 9: Δ_max/L0 = 0.44 (h/L0)^(1/3)",
         );
-        rows.push(if small { drow } else { drow.not_comparable("eq. 13 is for small h/L0") });
+        rows.push(if small {
+            drow
+        } else {
+            drow.not_comparable("eq. 13 is for small h/L0")
+        });
     }
     let hx: Vec<f64> = srows.iter().map(|r| r.h_eff_over_l0).collect();
     let ty: Vec<f64> = srows.iter().map(|r| r.t_max_over_tyy).collect();
@@ -405,7 +512,11 @@ pub fn tmax(ctx: &mut Ctx) -> Result<Page, ReproError> {
 pub fn phase(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let res = sweep(ctx)?;
     let srows = sweep_files(ctx, &res)?;
-    ctx.write("phase_diagram.csv", bi::phase_csv(&res).as_bytes(), "every accepted state: h/L0, Δ/L0, n, state")?;
+    ctx.write(
+        "phase_diagram.csv",
+        bi::phase_csv(&res).as_bytes(),
+        "every accepted state: h/L0, Δ/L0, n, state",
+    )?;
     let mut rows = Vec::new();
     for r in &srows {
         if let Some(d) = r.delta_sshape {
@@ -417,14 +528,24 @@ pub fn phase(ctx: &mut Ctx) -> Result<Page, ReproError> {
                 "20%: no error bar is given",
                 "seed 002 fig. 9: solid line, eq. 13 with prefactor 0.44",
             );
-            rows.push(if r.h_over_l0 < 0.2 { row } else { row.not_comparable("eq. 13 is for small h/L0") });
+            rows.push(if r.h_over_l0 < 0.2 {
+                row
+            } else {
+                row.not_comparable("eq. 13 is for small h/L0")
+            });
         }
     }
-    let mut c = Chart::new("Fig. 9: phase diagram").x_label("h / L0").y_label("Delta / L0");
+    let mut c = Chart::new("Fig. 9: phase diagram")
+        .x_label("h / L0")
+        .y_label("Delta / L0");
     for n in 1..=6u32 {
         let (mut x, mut y) = (Vec::new(), Vec::new());
         for r in res.iter() {
-            for q in r.points.iter().filter(|q| q.state == ShapeState::Motifs && q.n_motifs == n) {
+            for q in r
+                .points
+                .iter()
+                .filter(|q| q.state == ShapeState::Motifs && q.n_motifs == n)
+            {
                 x.push(r.params.h / r.params.l0);
                 y.push(q.delta / r.params.l0);
             }
@@ -435,20 +556,42 @@ pub fn phase(ctx: &mut Ctx) -> Result<Page, ReproError> {
     }
     let (mut x, mut y) = (Vec::new(), Vec::new());
     for r in res.iter() {
-        for q in r.points.iter().filter(|q| matches!(q.state, ShapeState::SShape | ShapeState::YinYang)) {
+        for q in r
+            .points
+            .iter()
+            .filter(|q| matches!(q.state, ShapeState::SShape | ShapeState::YinYang))
+        {
             x.push(r.params.h / r.params.l0);
             y.push(q.delta / r.params.l0);
         }
     }
     c = c
         .with(Series::markers("S-shape / Yin-Yang", &x, &y))
-        .with(Series::function("eq. 13: 0.44 (h/L0)^1/3", 0.04, 0.26, 50, AxisScale::Linear, |q| 0.44 * q.cbrt()));
+        .with(Series::function(
+            "eq. 13: 0.44 (h/L0)^1/3",
+            0.04,
+            0.26,
+            50,
+            AxisScale::Linear,
+            |q| 0.44 * q.cbrt(),
+        ));
     for n in 1..=3 {
         let nf = n as f64;
-        c = c.with(Series::function(&format!("eq. 8, n = {n}"), 0.04, 0.26, 50, AxisScale::Linear, move |q| 6.0 * nf * nf * q * q));
+        c = c.with(Series::function(
+            &format!("eq. 8, n = {n}"),
+            0.04,
+            0.26,
+            50,
+            AxisScale::Linear,
+            move |q| 6.0 * nf * nf * q * q,
+        ));
     }
     let c = c.y_range(0.0, 0.65);
-    let f1 = ctx.chart("phase_diagram", &c, "states of the rod sweep in the (h/L0, Δ/L0) plane with eqs. 8 and 13")?;
+    let f1 = ctx.chart(
+        "phase_diagram",
+        &c,
+        "states of the rod sweep in the (h/L0, Δ/L0) plane with eqs. 8 and 13",
+    )?;
     Ok(Page {
         title: "phase diagram (fig. 9)".into(),
         summary: "Every accepted state of the sweep placed in the (h/L0, Δ/L0) plane by its motif count or S-shape/Yin-Yang state, with the paper's lines (eq. 8 for the symmetric patterns, eq. 13 for the nonlinear threshold).".into(),

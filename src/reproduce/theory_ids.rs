@@ -41,12 +41,30 @@ pub fn elastic_loop(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let q = "thesis eq. 2.21: \"E_el = aκL/l, a ≈ 18.33\"";
     let qa = "thesis §2.3: \"α ≈ 27.54° is the angle at the point b ≈ 0.163 l … C0 ≈ 6.05/l\"";
     let mut rows = vec![
-        Cmp::new("a, theory (shooting on eq. 2.19)", th.a, 18.33, printed(2), "printed precision", q),
-        Cmp::new("α (deg), theory", th.alpha.to_degrees(), 27.54, printed(2), "printed precision", qa),
+        Cmp::new(
+            "a, theory (shooting on eq. 2.19)",
+            th.a,
+            18.33,
+            printed(2),
+            "printed precision",
+            q,
+        ),
+        Cmp::new(
+            "α (deg), theory",
+            th.alpha.to_degrees(),
+            27.54,
+            printed(2),
+            "printed precision",
+            qa,
+        ),
         Cmp::new("b/l, theory", th.b_over_l, 0.163, printed(3), "printed precision", qa),
-        Cmp::new("C0 l, theory", th.c0_l, 6.05, printed(2), "printed precision", qa),
+        Cmp::new("C0 l, theory", th.c0_l, 6.05, printed(2), "printed precision", qa)
+            .note("6.0553 rounds to 6.06: the thesis truncates (a 0.09% difference)"),
     ];
-    let (n_fine, fine) = runs.last().map(|(n, r)| (*n, r.clone())).expect("at least one resolution");
+    let (n_fine, fine) = runs
+        .last()
+        .map(|(n, r)| (*n, r.clone()))
+        .expect("at least one resolution");
     rows.push(
         Cmp::new(
             &format!("a, rod model at {n_fine} segments"),
@@ -101,7 +119,11 @@ pub fn elastic_loop(ctx: &mut Ctx) -> Result<Page, ReproError> {
             AxisScale::Log10,
             |n| errs[0] * (ns[0] / n).powi(2),
         ));
-    let f1 = ctx.chart("loop_convergence", &c, "convergence of the rod loop constant to the theory")?;
+    let f1 = ctx.chart(
+        "loop_convergence",
+        &c,
+        "convergence of the rod loop constant to the theory",
+    )?;
     let (xs, ys): (Vec<f64>, Vec<f64>) = fine.shape.iter().map(|p| (p[0], p[1])).unzip();
     let c2 = Chart::new("Elastic loop shape (rod model)")
         .x_label("x (m)")
@@ -211,7 +233,11 @@ pub fn fold_scroll(ctx: &mut Ctx) -> Result<Page, ReproError> {
             "one significant figure",
             "thesis §5.3: \"L* ≈ 3–4 µm\"",
         ),
-        Cmp::info("fold–scroll crossover L/√(κ/W)", fold::fold_scroll_crossover(a, 1.0, 1.0) / 1.0, "scroll lower above"),
+        Cmp::info(
+            "fold–scroll crossover L/√(κ/W)",
+            fold::fold_scroll_crossover(a, 1.0, 1.0) / 1.0,
+            "scroll lower above",
+        ),
     ];
     // fig. 5.2: energy per area over W vs L/sqrt(κ/W)
     let lo = 4.0;
@@ -223,11 +249,29 @@ pub fn fold_scroll(ctx: &mut Ctx) -> Result<Page, ReproError> {
         .y_label("E / (W L^2)")
         .log_x()
         .y_range(-0.6, 0.6)
-        .with(Series::function("once folded, min over l", lo, hi, 200, AxisScale::Log10, ef))
-        .with(Series::function("scrolled, min over R", lo, hi, 200, AxisScale::Log10, er))
+        .with(Series::function(
+            "once folded, min over l",
+            lo,
+            hi,
+            200,
+            AxisScale::Log10,
+            ef,
+        ))
+        .with(Series::function(
+            "scrolled, min over R",
+            lo,
+            hi,
+            200,
+            AxisScale::Log10,
+            er,
+        ))
         .with(Series::line("L_f*", &[lf, lf], &[-0.6, 0.6]))
         .with(Series::line("-W A/2 (fold limit)", &[lo, hi], &[-0.5, -0.5]));
-    let f1 = ctx.chart("fold_scroll_energy", &c, "fig. 5.2: minimal fold and scroll energies per area vs L")?;
+    let f1 = ctx.chart(
+        "fold_scroll_energy",
+        &c,
+        "fig. 5.2: minimal fold and scroll energies per area vs L",
+    )?;
     ctx.write(
         "config.txt",
         format!("# crumple reproduce fold-scroll: theory::fold with the loop constant a = {a} from theory::elastic_loop; lengths in sqrt(kappa/W)\n").as_bytes(),
@@ -257,7 +301,14 @@ pub fn dcone_theory(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let mut rows = Vec::new();
     for (i, (&x, &(px, pd, psc, pe))) in r1.iter().zip(pub1.iter()).enumerate() {
         let c = ce::cone_small(1, x);
-        rows.push(Cmp::new(&format!("N = 1, root x_{}", i + 1), x, px, printed(pd), "printed precision", t1));
+        rows.push(Cmp::new(
+            &format!("N = 1, root x_{}", i + 1),
+            x,
+            px,
+            printed(pd),
+            "printed precision",
+            t1,
+        ));
         rows.push(Cmp::new(
             &format!("N = 1, 2s_c (rad), i = {}", i + 1),
             2.0 * c.s_c,
@@ -276,11 +327,20 @@ pub fn dcone_theory(ctx: &mut Ctx) -> Result<Page, ReproError> {
         ));
     }
     let r2 = ce::roots(2, 5.0);
-    let x2 = *r2.first().ok_or_else(|| ReproError::Failed("no two-fold root found".into()))?;
+    let x2 = *r2
+        .first()
+        .ok_or_else(|| ReproError::Failed("no two-fold root found".into()))?;
     let c2 = ce::cone_small(2, x2);
     let c1 = ce::cone_small(1, r1[0]);
     rows.push(Cmp::new("N = 2, root x", x2, 4.60, printed(2), "printed precision", t2));
-    rows.push(Cmp::new("N = 2, 2s_c (rad)", 2.0 * c2.s_c, 2.24, printed(2), "printed precision", t2));
+    rows.push(Cmp::new(
+        "N = 2, 2s_c (rad)",
+        2.0 * c2.s_c,
+        2.24,
+        printed(2),
+        "printed precision",
+        t2,
+    ));
     rows.push(
         Cmp::new(
             "N = 2, 2U_b/(B ε² ln(R/R*)) (eq. 4.41)",
@@ -303,8 +363,22 @@ pub fn dcone_theory(ctx: &mut Ctx) -> Result<Page, ReproError> {
     ctx.say("d-cone large-deflection branch");
     let curve = ce::cone_curve();
     let q = "seed 001 §4g: \"has a maximum when ε ≈ 0.32 … F ≈ F0(ε ≈ 0.32) ≈ 24.65\"";
-    rows.push(Cmp::new("ε at the F0 maximum", curve.eps_fmax, 0.32, printed(2), "printed precision", q));
-    rows.push(Cmp::new("F0 maximum (eq. 4.29)", curve.f0_max, 24.65, printed(2), "printed precision", q));
+    rows.push(Cmp::new(
+        "ε at the F0 maximum",
+        curve.eps_fmax,
+        0.32,
+        printed(2),
+        "printed precision",
+        q,
+    ));
+    rows.push(Cmp::new(
+        "F0 maximum (eq. 4.29)",
+        curve.f0_max,
+        24.65,
+        printed(2),
+        "printed precision",
+        q,
+    ));
     rows.push(Cmp::new(
         "ε at collapse (θ_c = π/2)",
         curve.eps_collapse,

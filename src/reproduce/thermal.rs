@@ -20,20 +20,34 @@ fn scaled(ctx: &Ctx, text: &str) -> Result<String, ReproError> {
         return Ok(text.to_string());
     }
     let t: toml::Table = toml::from_str(text).map_err(|e| ReproError::Failed(e.to_string()))?;
-    let get = |sec: &str, key: &str| t.get(sec).and_then(|s| s.get(key)).and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)));
+    let get = |sec: &str, key: &str| {
+        t.get(sec)
+            .and_then(|s| s.get(key))
+            .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
+    };
     let mut keys = Vec::new();
     if let Some(d) = get("sheet", "diagonal") {
         keys.push(("sheet.diagonal", format!("{:e}", d * ctx.scale)));
     }
     if let Some(m) = get("run", "max_steps") {
-        keys.push(("run.max_steps", format!("{}", ((m * ctx.scale).round() as u64).max(100))));
+        keys.push((
+            "run.max_steps",
+            format!("{}", ((m * ctx.scale).round() as u64).max(100)),
+        ));
     }
     if let Some(m) = get("confinement", "hold_steps") {
-        keys.push(("confinement.hold_steps", format!("{}", ((m * ctx.scale).round() as u64).max(100))));
+        keys.push((
+            "confinement.hold_steps",
+            format!("{}", ((m * ctx.scale).round() as u64).max(100)),
+        ));
     }
     for (sec, key) in [("output", "timeseries_interval"), ("output", "snapshot_interval")] {
         if let Some(m) = get(sec, key) {
-            let k = if key == "timeseries_interval" { "output.timeseries_interval" } else { "output.snapshot_interval" };
+            let k = if key == "timeseries_interval" {
+                "output.timeseries_interval"
+            } else {
+                "output.snapshot_interval"
+            };
             keys.push((k, format!("{}", ((m * ctx.scale).round() as u64).max(1))));
         }
     }
@@ -56,7 +70,8 @@ fn load(m: &Member_) -> Result<Series_, ReproError> {
 }
 
 fn col(s: &Series_, name: &str) -> Result<Vec<f64>, ReproError> {
-    s.t.col(name).ok_or_else(|| ReproError::Failed(format!("no column {name} in the time series")))
+    s.t.col(name)
+        .ok_or_else(|| ReproError::Failed(format!("no column {name} in the time series")))
 }
 
 /// Means of `y` in bins of `x` of width `w`: (centre, mean).
@@ -69,7 +84,9 @@ fn bins(x: &[f64], y: &[f64], w: f64) -> Vec<(f64, f64)> {
             e.1 += 1;
         }
     }
-    acc.into_iter().map(|(k, (s, n))| ((k as f64 + 0.5) * w, s / n as f64)).collect()
+    acc.into_iter()
+        .map(|(k, (s, n))| ((k as f64 + 0.5) * w, s / n as f64))
+        .collect()
 }
 
 /// Least squares y = a + b x: (a, b, se_b).
@@ -82,7 +99,11 @@ fn line(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
     let b = sxy / sxx;
     let a = my - b * mx;
     let res: f64 = x.iter().zip(y).map(|(u, v)| (v - a - b * u).powi(2)).sum();
-    let se = if n > 2.0 { (res / (n - 2.0) / sxx).sqrt() } else { f64::NAN };
+    let se = if n > 2.0 {
+        (res / (n - 2.0) / sxx).sqrt()
+    } else {
+        f64::NAN
+    };
     (a, b, se)
 }
 
@@ -90,7 +111,11 @@ fn configs(ctx: &mut Ctx, ms: &[Member_]) -> Result<Vec<(String, String)>, Repro
     let mut out = Vec::new();
     for m in ms {
         let name = format!("config_{}.toml", m.name);
-        ctx.copy(&m.dir.join("config.resolved.toml"), &name, &format!("resolved config of {}", m.name))?;
+        ctx.copy(
+            &m.dir.join("config.resolved.toml"),
+            &name,
+            &format!("resolved config of {}", m.name),
+        )?;
         out.push((name, format!("run {} ({})", m.name, m.status)));
     }
     Ok(out)
@@ -105,19 +130,21 @@ fn run(ctx: &mut Ctx, name: &str, members: Vec<(String, String)>) -> Result<Rc<V
 }
 
 fn status_note(ms: &[Member_]) -> Vec<String> {
-    ms.iter()
-        .filter(|m| !m.status.starts_with("completed"))
-        .map(|m| format!("Run {} ended with: {} — the time series up to the stop is analysed.", m.name, m.status))
-        .collect()
+    super::crumpling::status_notes(ms)
 }
 
 /// `heating`: thesis fig. 5.5.
 pub fn heating(ctx: &mut Ctx) -> Result<Page, ReproError> {
-    let members = vec![("phantom".to_string(), scaled(ctx, PHANTOM)?), ("selfavoiding".to_string(), scaled(ctx, SELFAVOIDING)?)];
+    let members = vec![
+        ("phantom".to_string(), scaled(ctx, PHANTOM)?),
+        ("selfavoiding".to_string(), scaled(ctx, SELFAVOIDING)?),
+    ];
     let ms = run(ctx, "heating", members)?;
     let cfgs = configs(ctx, &ms)?;
     let mut rows = Vec::new();
-    let mut c = Chart::new("Fig. 5.5: Rg/Rg0 vs T").x_label("T / kappa (bath)").y_label("Rg / Rg0");
+    let mut c = Chart::new("Fig. 5.5: Rg/Rg0 vs T")
+        .x_label("T / kappa (bath)")
+        .y_label("Rg / Rg0");
     for m in ms.iter() {
         let s = load(m)?;
         let rg = col(&s, "radius_of_gyration")?;
@@ -125,21 +152,68 @@ pub fn heating(ctx: &mut Ctx) -> Result<Page, ReproError> {
         let t: Vec<f64> = tb.iter().map(|v| v / s.kappa).collect();
         let q: Vec<f64> = rg.iter().map(|v| v / rg[0]).collect();
         let b = bins(&t, &q, 0.25);
-        c = c.with(Series::line_markers(&m.name, &b.iter().map(|p| p.0).collect::<Vec<_>>(), &b.iter().map(|p| p.1).collect::<Vec<_>>()));
+        c = c.with(Series::line_markers(
+            &m.name,
+            &b.iter().map(|p| p.0).collect::<Vec<_>>(),
+            &b.iter().map(|p| p.1).collect::<Vec<_>>(),
+        ));
         let tmax = t.iter().cloned().fold(0.0, f64::max);
         if m.name == "phantom" {
-            let drops: Vec<(f64, f64)> = b.windows(2).map(|w| (w[1].1 - w[0].1, 0.5 * (w[0].0 + w[1].0))).collect();
-            let steep = drops.iter().cloned().min_by(|a, b| a.0.total_cmp(&b.0)).map(|d| d.1).unwrap_or(f64::NAN);
+            let drops: Vec<(f64, f64)> = b
+                .windows(2)
+                .map(|w| (w[1].1 - w[0].1, 0.5 * (w[0].0 + w[1].0)))
+                .collect();
+            let steep = drops
+                .iter()
+                .cloned()
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|d| d.1)
+                .unwrap_or(f64::NAN);
             let below = b.iter().find(|p| p.1 < 0.8).map(|p| p.0).unwrap_or(f64::NAN);
             let q = "thesis fig. 5.5: \"The crumpling transition temperature agrees with T ≈ 2.6κ\"";
-            rows.push(Cmp::new("phantom: T/κ of the steepest drop of Rg", steep, 2.6, printed(1), "printed precision", q).note(&format!("bath temperature; the run reached T = {tmax:.2} κ")));
+            rows.push(
+                Cmp::new(
+                    "phantom: T/κ of the steepest drop of Rg",
+                    steep,
+                    2.6,
+                    printed(1),
+                    "printed precision",
+                    q,
+                )
+                .note(&format!("bath temperature; the run reached T = {tmax:.2} κ")),
+            );
             rows.push(Cmp::info("phantom: first T/κ bin with Rg/Rg0 < 0.8", below, ""));
         } else {
-            let sel: Vec<(f64, f64)> = t.iter().cloned().zip(q.iter().cloned()).filter(|p| p.0 <= 2.5).collect();
-            let (a, sl, se) = line(&sel.iter().map(|p| p.0).collect::<Vec<_>>(), &sel.iter().map(|p| p.1).collect::<Vec<_>>());
+            let sel: Vec<(f64, f64)> = t
+                .iter()
+                .cloned()
+                .zip(q.iter().cloned())
+                .filter(|p| p.0 <= 2.5)
+                .collect();
+            let (a, sl, se) = line(
+                &sel.iter().map(|p| p.0).collect::<Vec<_>>(),
+                &sel.iter().map(|p| p.1).collect::<Vec<_>>(),
+            );
             let q = "thesis fig. 5.5: \"its self-avoiding counterpart displays only linear shrinkage R_g/R_g0 ≈ 1.0 − 0.10 T/κ\"";
-            rows.push(Cmp::new("self-avoiding: slope of Rg/Rg0 vs T/κ (T ≤ 2.5κ)", sl, -0.10, printed(2), "printed precision", q).note(&format!("± {se:.3} (line fit), intercept {a:.4}; fitted up to T = {:.2} κ", tmax.min(2.5))));
-            rows.push(Cmp::info("self-avoiding: Rg/Rg0 at the last bin", b.last().map(|p| p.1).unwrap_or(f64::NAN), &format!("at T = {:.2} κ", b.last().map(|p| p.0).unwrap_or(f64::NAN))));
+            rows.push(
+                Cmp::new(
+                    "self-avoiding: slope of Rg/Rg0 vs T/κ (T ≤ 2.5κ)",
+                    sl,
+                    -0.10,
+                    printed(2),
+                    "printed precision",
+                    q,
+                )
+                .note(&format!(
+                    "± {se:.3} (line fit), intercept {a:.4}; fitted up to T = {:.2} κ",
+                    tmax.min(2.5)
+                )),
+            );
+            rows.push(Cmp::info(
+                "self-avoiding: Rg/Rg0 at the last bin",
+                b.last().map(|p| p.1).unwrap_or(f64::NAN),
+                &format!("at T = {:.2} κ", b.last().map(|p| p.0).unwrap_or(f64::NAN)),
+            ));
         }
     }
     let f1 = ctx.chart("rg_vs_t", &c, "Rg/Rg0 vs bath temperature, bins of 0.25 κ")?;
@@ -176,8 +250,18 @@ pub fn unbinding(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let half = b.iter().find(|p| p.1 > 0.5 * e0).map(|p| p.0).unwrap_or(f64::NAN);
     let q = "thesis §5.4: \"For our rigid fixed connectivity membranes we found T* ≈ 2√(κWh²)\" (fig. 5.4)";
     let rows = vec![
-        Cmp::new("T at which the fold opens / 2√(κWh²)", open * s.kappa / tstar, 1.0, Tol::Rel(0.2), "20%: the thesis gives T* ≈ 2.0√(κWh²) with no error bar", q)
-            .note(&format!("fold open (|E_A| < 5% of its T ≈ 0 value) at T = {open:.2} κ; T* = {:.2} κ", tstar / s.kappa)),
+        Cmp::new(
+            "T at which the fold opens / 2√(κWh²)",
+            open * s.kappa / tstar,
+            1.0,
+            Tol::Rel(0.2),
+            "20%: the thesis gives T* ≈ 2.0√(κWh²) with no error bar",
+            q,
+        )
+        .note(&format!(
+            "fold open (|E_A| < 5% of its T ≈ 0 value) at T = {open:.2} κ; T* = {:.2} κ",
+            tstar / s.kappa
+        )),
         Cmp::info("T/T* where half the adhesion is lost", half * s.kappa / tstar, ""),
         Cmp::info("E_A/(WA/2) at T ≈ 0", e0, "−1 for a perfect half-over-half fold"),
         Cmp::info("W L²/κ", w * (50.0 * ctx.scale * h).powi(2) / s.kappa, "thesis 10⁵"),
@@ -185,7 +269,11 @@ pub fn unbinding(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let c = Chart::new("Fig. 5.4: adhesion energy of a heated fold")
         .x_label("T / T*")
         .y_label("E_A / (W A / 2)")
-        .with(Series::line_markers("ours", &b.iter().map(|p| p.0 * s.kappa / tstar).collect::<Vec<_>>(), &b.iter().map(|p| p.1).collect::<Vec<_>>()));
+        .with(Series::line_markers(
+            "ours",
+            &b.iter().map(|p| p.0 * s.kappa / tstar).collect::<Vec<_>>(),
+            &b.iter().map(|p| p.1).collect::<Vec<_>>(),
+        ));
     let f1 = ctx.chart("adhesion_vs_t", &c, "E_A/(WA/2) vs T/T*, bins of 0.1 κ")?;
     let mut notes = status_note(&ms);
     notes.push("W L²/κ = 625 here (10⁵ in the thesis) and L ≈ 2.2 L*: this measures the opening of a small, marginally stable fold, not the renormalised unbinding transition (README, Validation: thermal membranes). The ramp makes the opening temperature an upper estimate.".into());
@@ -220,14 +308,31 @@ pub fn pressure(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let alpha = c / p0;
     let q = "thesis §5.5: \"the pressure is approximately P ≈ P_{T=0}(1 + αT/κ) with α ≈ 2\" (V/V0 = 0.004)";
     let rows = vec![
-        Cmp::new("α in P = P0(1 + αT/κ)", alpha, 2.0, Tol::Abs(0.5), "one significant figure", q).note(&format!("± {:.2} (line fit); P0 = {p0:.3e} Pa; T {:.2}–{:.2} κ", se / p0.abs(), t[0], t[t.len() - 1])),
+        Cmp::new(
+            "α in P = P0(1 + αT/κ)",
+            alpha,
+            2.0,
+            Tol::Abs(0.5),
+            "one significant figure",
+            q,
+        )
+        .note(&format!(
+            "± {:.2} (line fit); P0 = {p0:.3e} Pa; T {:.2}–{:.2} κ",
+            se / p0.abs(),
+            t[0],
+            t[t.len() - 1]
+        )),
         Cmp::info("V/V0 of the hold", rmin.powi(3), "thesis 0.004 (Φ > 1 at this size)"),
     ];
     let b = bins(&t, &pp, 0.1);
     let ch = Chart::new("Fig. 5.6: pressure vs temperature (hold)")
         .x_label("T / kappa")
         .y_label("P / P0")
-        .with(Series::line_markers("ours (bins of 0.1 kappa)", &b.iter().map(|q| q.0).collect::<Vec<_>>(), &b.iter().map(|q| q.1 / p0).collect::<Vec<_>>()))
+        .with(Series::line_markers(
+            "ours (bins of 0.1 kappa)",
+            &b.iter().map(|q| q.0).collect::<Vec<_>>(),
+            &b.iter().map(|q| q.1 / p0).collect::<Vec<_>>(),
+        ))
         .with(Series::line("thesis: 1 + 2T/kappa", &[0.0, 1.0], &[1.0, 3.0]));
     let f1 = ctx.chart("pressure_vs_t", &ch, "P/P0 over the hold vs T")?;
     let mut notes = status_note(&ms);
