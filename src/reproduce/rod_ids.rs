@@ -90,6 +90,20 @@ pub fn pucker(ctx: &mut Ctx) -> Result<Page, ReproError> {
         "asymptotic law; ε not ≪ 1 here",
         qs,
     ));
+    let th_small: Vec<(f64, f64, f64)> = e.iter().filter_map(|&x| pc::solve_eps(x).map(|t| (x, t.theta_c, t.xi))).collect();
+    if th_small.len() >= 2 {
+        let ex: Vec<f64> = th_small.iter().map(|t| t.0).collect();
+        rows.push(Cmp::info(
+            "theory's d ln θ_c / d ln ε over the same ε",
+            log_slope(&ex, &th_small.iter().map(|t| t.1).collect::<Vec<_>>()),
+            "the same elastica, not yet asymptotic",
+        ));
+        rows.push(Cmp::info(
+            "theory's d ln ξ / d ln ε over the same ε",
+            log_slope(&ex, &th_small.iter().map(|t| t.2).collect::<Vec<_>>()),
+            "",
+        ));
+    }
     let with_arc: Vec<&cy::CylinderPoint> = branch.points.iter().filter(|q| q.contact_fraction > 0.05).collect();
     let k = with_arc.len();
     let loss = if k >= 2 {
@@ -164,7 +178,7 @@ pub fn pucker(ctx: &mut Ctx) -> Result<Page, ReproError> {
         rows,
         figures: vec![(f1, "fig. 5".into())],
         configs: vec![("config.txt".into(), "rod-ring parameters".into())],
-        notes: vec!["The small-ε slopes are local slopes over ε = 0.035–0.1, where the asymptotic laws are not yet reached; the theory's own slope over the same range is about the same as the rod's.".into()],
+        notes: vec!["The small-ε slopes are local slopes over ε = 0.035–0.1, where the asymptotic laws (ε ≪ 1) are not yet reached; the rows 'theory's d ln … / d ln ε' give the exact elastica's own local slopes over the same ε for comparison.".into()],
         ..Default::default()
     })
 }
@@ -413,7 +427,7 @@ pub fn nmax(ctx: &mut Ctx) -> Result<Page, ReproError> {
         .note(&format!("prefactor {c2:.3}")),
     );
     rows.push(Cmp::new(
-        "n_max at h/L0 = 0.2",
+        "n_max at h/L0 = 0.2 (the text's statement)",
         srows
             .iter()
             .find(|r| (r.h_over_l0 - 0.2).abs() < 1e-9)
