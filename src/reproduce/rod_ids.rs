@@ -90,7 +90,10 @@ pub fn pucker(ctx: &mut Ctx) -> Result<Page, ReproError> {
         "asymptotic law; ε not ≪ 1 here",
         qs,
     ));
-    let th_small: Vec<(f64, f64, f64)> = e.iter().filter_map(|&x| pc::solve_eps(x).map(|t| (x, t.theta_c, t.xi))).collect();
+    let th_small: Vec<(f64, f64, f64)> = e
+        .iter()
+        .filter_map(|&x| pc::solve_eps(x).map(|t| (x, t.theta_c, t.xi)))
+        .collect();
     if th_small.len() >= 2 {
         let ex: Vec<f64> = th_small.iter().map(|t| t.0).collect();
         rows.push(Cmp::info(
