@@ -262,7 +262,7 @@ pub fn energies(ctx: &mut Ctx) -> Result<Page, ReproError> {
     rows.push(Cmp::info(
         "Φ at the first sheet–sheet contact",
         mf,
-        &format!("± {sf:.3}; thesis fig. 4.3 marks it, no number"),
+        &format!("± {sf:.2e} (se over seeds); thesis fig. 4.3 marks it, no number"),
     ));
     let f1 = ctx.chart(
         "energies_vs_phi",
@@ -315,12 +315,17 @@ pub fn scaling(ctx: &mut Ctx) -> Result<Page, ReproError> {
         )
         .note(&format!("± {sp:.3} (se over seeds); per seed {p:.3?}")),
     ];
+    let atol = if sa.is_finite() {
+        Tol::Abs((2.0 * sa).max(0.005))
+    } else {
+        printed(2)
+    };
     let arow = Cmp::new(
         "facet size exponent α (mean of seeds)",
         ma,
         1.65,
-        printed(2),
-        "printed precision (no error bar given)",
+        atol,
+        "2 standard errors of our seed mean (the thesis gives no error bar)",
         qa,
     )
     .note(&format!("± {sa:.3}; snapshots in range per seed {npts:?}"));
