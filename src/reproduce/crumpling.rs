@@ -196,7 +196,7 @@ fn copy_configs(ctx: &mut Ctx, ms: &[Member_]) -> Result<Vec<(String, String)>, 
 
 fn scaling_text(lh: usize, n: usize) -> String {
     format!(
-        "Square Seung sheets of L/h = {lh} with a = h ({} nodes), {n} seeds, crumpled at 1 m/s to Φ = 0.3 (the thesis: L/h = 250–1000, 3–6 seeds). `--scale` multiplies L/h; `--scale paper` = L/h 1000 with 6 seeds.",
+        "Square Seung sheets of L/h = {lh} with a = h ({} nodes), {n} seeds, crumpled at 1 m/s to Φ = 0.3 (the thesis: L/h = 250–1000, 3–6 seeds). `--scale` multiplies L/h; `--scale paper` = L/h 1000 with 6 seeds. The seeds change only the small initial height perturbation: the runs stay close to each other down to R/R0 ≈ 0.4, so standard errors over seeds understate the spread of independent sheets.",
         (lh + 1) * (lh + 1)
     )
 }
