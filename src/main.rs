@@ -707,7 +707,14 @@ fn reproduce(ids: Vec<String>, list: bool, out: PathBuf, scale: &str, overwrite:
                 println!("{id}: {verdict} ({secs:.1} s)");
             }
             println!("report: {}", o.out.join("index.html").display());
-            if o.failed { ExitCode::FAILURE } else { ExitCode::SUCCESS }
+            if o.interrupted {
+                eprintln!("interrupted: the finished results are in the report; rerun the others");
+                ExitCode::from(EXIT_INTERRUPTED)
+            } else if o.failed {
+                ExitCode::FAILURE
+            } else {
+                ExitCode::SUCCESS
+            }
         }
         Err(e) => fail(e),
     }

@@ -84,7 +84,10 @@ pub(crate) fn ensemble(
         let report = run_sweep(&format!("crumple reproduce {name}"), &[], &ms, &dir, &opts)
             .map_err(|e| ReproError::Failed(format!("ensemble {name}: {e}")))?;
         if report.interrupted {
-            return Err(ReproError::Failed(format!("ensemble {name} was interrupted")));
+            return Err(ReproError::Interrupted(format!(
+                "ensemble {name}; the runs continue with `crumple resume {}/<member>`",
+                dir.display()
+            )));
         }
         let mut out = Vec::new();
         for (m, (_, status)) in ms.iter().zip(report.statuses.iter()) {

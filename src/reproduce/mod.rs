@@ -39,6 +39,9 @@ pub enum ReproError {
     /// A computation of a result failed (the result's page says why).
     #[error("{0}")]
     Failed(String),
+    /// Stopped by SIGINT/SIGTERM (the finished results are kept).
+    #[error("interrupted: {0}")]
+    Interrupted(String),
 }
 
 pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ReproError + '_ {
@@ -510,6 +513,8 @@ pub struct Outcome {
     pub results: Vec<(String, String, f64)>,
     /// Some result failed (its page says why).
     pub failed: bool,
+    /// Stopped by SIGINT/SIGTERM after the results listed.
+    pub interrupted: bool,
 }
 
 /// Runs the selected results into `opts.out`.
@@ -549,6 +554,7 @@ pub fn reproduce(ids: &[String], opts: &Options) -> Result<Outcome, ReproError> 
         out: opts.out.clone(),
         results: Vec::new(),
         failed: false,
+        interrupted: false,
     };
     for (k, e) in entries.iter().enumerate() {
         let Runner::Run(f) = e.runner else { continue };
@@ -568,6 +574,13 @@ pub fn reproduce(ids: &[String], opts: &Options) -> Result<Outcome, ReproError> 
         let mut p = match result {
             Ok(p) => p,
             Err(ReproError::Io { path, err }) => return Err(ReproError::Io { path, err }),
+            Err(ReproError::Interrupted(why)) => {
+                let _ = std::fs::remove_dir_all(&staged);
+                index[k].status = format!("interrupted ({why}); rerun this ID");
+                page::write_index(&opts.out, &index, opts)?;
+                outcome.interrupted = true;
+                return Ok(outcome);
+            }
             Err(err) => {
                 outcome.failed = true;
                 Page::failed(&err.to_string())
