@@ -190,7 +190,12 @@ enum ScenarioCmd {
     /// Single ridge (thesis §4.1): energy vs X/h, B/S, energy focusing; quasi-static and/or dynamic.
     Ridge {
         /// Ridge lengths X/h, comma separated.
-        #[arg(long, value_delimiter = ',', default_value = "25,50,100,200", allow_negative_numbers = true)]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "25,50,100,200",
+            allow_negative_numbers = true
+        )]
         ratios: Vec<f64>,
         /// Lattice constants along X.
         #[arg(long, default_value_t = 40)]
@@ -235,7 +240,12 @@ enum ScenarioCmd {
         #[arg(long, default_value_t = 40)]
         nodes: usize,
         /// Push depths ε = d/R (increasing), comma separated.
-        #[arg(long, value_delimiter = ',', default_value = "0.02,0.04,0.06,0.08,0.1", allow_negative_numbers = true)]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "0.02,0.04,0.06,0.08,0.1",
+            allow_negative_numbers = true
+        )]
         eps: Vec<f64>,
         /// Push point offset from the centre along +x, in units of R.
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
@@ -354,7 +364,6 @@ enum ScenarioCmd {
 
 #[derive(Subcommand)]
 enum RodCmd {
-
     /// Clamped–clamped Euler buckling load vs 4π²BW/L0² at several resolutions.
     Euler {
         /// Segment counts, comma separated.
@@ -527,7 +536,11 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
             out,
             overwrite,
         } => {
-            let d = if is_can { sc::shells::ShellOptions::can() } else { sc::shells::ShellOptions::cube() };
+            let d = if is_can {
+                sc::shells::ShellOptions::can()
+            } else {
+                sc::shells::ShellOptions::cube()
+            };
             let o = sc::shells::ShellOptions {
                 size: size.unwrap_or(d.size),
                 aspect: aspect.unwrap_or(d.aspect),

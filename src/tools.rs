@@ -51,14 +51,22 @@ impl Shape {
             Shape::Cylinder { axis, radius, inside } => {
                 let p = q - axis * q.dot(axis);
                 let rho = p.length();
-                let u = if rho > 0.0 { p / rho } else { axis.any_orthonormal_vector() };
+                let u = if rho > 0.0 {
+                    p / rho
+                } else {
+                    axis.any_orthonormal_vector()
+                };
                 if inside { (radius - rho, -u) } else { (rho - radius, u) }
             }
             Shape::Ring { axis, radius, .. } => {
                 let z = q.dot(axis);
                 let p = q - axis * z;
                 let rho = p.length();
-                let u = if rho > 0.0 { p / rho } else { axis.any_orthonormal_vector() };
+                let u = if rho > 0.0 {
+                    p / rho
+                } else {
+                    axis.any_orthonormal_vector()
+                };
                 let d = u * (rho - radius) + axis * z;
                 let l = d.length();
                 (l, if l > 0.0 { d / l } else { axis })
@@ -259,7 +267,16 @@ impl Tools {
                 x.len(),
                 &mut scratch,
                 [0.0; 6],
-                |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3], a[4] + b[4], a[5].max(b[5])],
+                |a, b| {
+                    [
+                        a[0] + b[0],
+                        a[1] + b[1],
+                        a[2] + b[2],
+                        a[3] + b[3],
+                        a[4] + b[4],
+                        a[5].max(b[5]),
+                    ]
+                },
                 |range| {
                     let mut s = [0.0; 6];
                     for i in range {
@@ -520,7 +537,11 @@ mod tests {
             w += t.take_work();
         }
         assert!((e1 - e0).abs() > 1e-3, "the tools must do work: {e0} {e1}");
-        assert!((w - (e1 - e0)).abs() < 1e-5 * (e1 - e0).abs(), "work {w} vs ΔE {}", e1 - e0);
+        assert!(
+            (w - (e1 - e0)).abs() < 1e-5 * (e1 - e0).abs(),
+            "work {w} vs ΔE {}",
+            e1 - e0
+        );
         // Action and reaction: the loads sum to minus the node forces.
         let on_tools: DVec3 = t.loads().iter().map(|l| l.force).sum();
         let on_nodes: DVec3 = f.iter().copied().sum();

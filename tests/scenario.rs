@@ -23,13 +23,22 @@ fn can_between_plates_has_the_membrane_stiffness_then_buckles_at_the_classical_l
     // Classical critical load 2π/√(3(1−ν²)) Y h² = 3.848 Y h² (5 %).
     assert!((r.reference_peak - 3.848).abs() < 1e-3);
     let p = r.peak_force / r.reference_peak;
-    assert!((p - 1.0).abs() < 0.05, "peak {:.3} Y h² vs {:.3}", r.peak_force, r.reference_peak);
+    assert!(
+        (p - 1.0).abs() < 0.05,
+        "peak {:.3} Y h² vs {:.3}",
+        r.peak_force,
+        r.reference_peak
+    );
     // It peaks where the walls reach the classical critical strain
     // 1/(√(3(1−ν²)) R/h) = 0.0612 (15 %; the lids and the finite rate add
     // some), and the force falls after the peak.
     let at_peak = r.samples.iter().find(|s| s.strain == r.peak_strain).unwrap();
     let ec = 1.0 / ((3.0f64 * 8.0 / 9.0).sqrt() * 10.0);
-    assert!((at_peak.wall_strain / ec - 1.0).abs() < 0.15, "{} vs {ec}", at_peak.wall_strain);
+    assert!(
+        (at_peak.wall_strain / ec - 1.0).abs() < 0.15,
+        "{} vs {ec}",
+        at_peak.wall_strain
+    );
     let after = r.samples.last().unwrap().force;
     assert!(after < 0.97 * r.peak_force, "{after} vs {}", r.peak_force);
     // Books: plate work = energy change + dissipation.
@@ -37,7 +46,12 @@ fn can_between_plates_has_the_membrane_stiffness_then_buckles_at_the_classical_l
     // The base plate carries the same load at quasi-static rates.
     // The plates differ by the viscous drag γ M v / 2 on the moving shell.
     let mid = &r.samples[r.samples.len() / 4];
-    assert!((mid.top - mid.base).abs() < 0.1 * r.peak_force, "{} vs {}", mid.base, mid.top);
+    assert!(
+        (mid.top - mid.base).abs() < 0.1 * r.peak_force,
+        "{} vs {}",
+        mid.base,
+        mid.top
+    );
 }
 
 #[test]
@@ -55,7 +69,11 @@ fn box_between_plates_peaks_later_than_the_can() {
     // strength (a can stays linear up to its peak): the secant stiffness at
     // the box's peak is well below its initial stiffness.
     let secant = r.peak_force / r.peak_strain;
-    let first: Vec<_> = r.samples.iter().filter(|s| s.force > 0.05 * r.peak_force && s.force < 0.35 * r.peak_force).collect();
+    let first: Vec<_> = r
+        .samples
+        .iter()
+        .filter(|s| s.force > 0.05 * r.peak_force && s.force < 0.35 * r.peak_force)
+        .collect();
     let initial = (first.last().unwrap().force - first[0].force) / (first.last().unwrap().strain - first[0].strain);
     assert!(secant < 0.8 * initial, "secant {secant} vs initial {initial}");
     assert!(r.peak_force > 0.5 && r.peak_force < 4.0, "{}", r.peak_force);
@@ -97,7 +115,12 @@ fn ridge_energy_grows_with_length_and_is_the_same_on_one_and_two_threads() {
     assert_eq!(a.force_evaluations, b.force_evaluations);
     let short = run(2, 20.0);
     // E/κ grows with X/h, more slowly than linearly.
-    assert!(a.energy_over_kappa > short.energy_over_kappa, "{} {}", a.energy_over_kappa, short.energy_over_kappa);
+    assert!(
+        a.energy_over_kappa > short.energy_over_kappa,
+        "{} {}",
+        a.energy_over_kappa,
+        short.energy_over_kappa
+    );
     assert!(a.energy_over_kappa < short.energy_over_kappa * 2.5);
 }
 
@@ -154,7 +177,15 @@ fn ridge_command_fits_the_energy_exponent_of_e_over_kappa() {
     };
     let text = ridge::command(&o, None, false).unwrap();
     let line = text.lines().find(|l| l.starts_with("energy exponent")).unwrap();
-    let slope: f64 = line.split('=').nth(1).unwrap().split_whitespace().next().unwrap().parse().unwrap();
+    let slope: f64 = line
+        .split('=')
+        .nth(1)
+        .unwrap()
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
     // Ridge theory 1/3; coarse small sheets give less, but never the
     // −2.7 that fitting E in joules (κ ∝ h³) would give.
     assert!(slope > 0.1 && slope < 0.5, "{line}");

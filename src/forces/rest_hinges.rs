@@ -185,11 +185,7 @@ mod tests {
         let mut x = rest.clone();
         for (i, p) in x.iter_mut().enumerate() {
             let i = i as u64;
-            *p += DVec3::new(
-                keyed_uniform(3, 0, i),
-                keyed_uniform(3, 1, i),
-                keyed_uniform(3, 2, i),
-            ) * 0.03;
+            *p += DVec3::new(keyed_uniform(3, 0, i), keyed_uniform(3, 1, i), keyed_uniform(3, 2, i)) * 0.03;
         }
         let mut h = RestHinges::new(&topo, &rest, 0.7);
         assert!(h.max_rest_angle() > 0.4, "{}", h.max_rest_angle());

@@ -252,7 +252,11 @@ pub fn command(o: &DconeOptions, out: Option<&std::path::Path>, overwrite: bool)
     let w_th = theory_free_width();
     let branch = ce::cone_branch(0.01, 1.2, 119);
     let f0 = |eps: f64| -> f64 {
-        let i = branch.iter().position(|c| c.eps >= eps).unwrap_or(branch.len() - 1).max(1);
+        let i = branch
+            .iter()
+            .position(|c| c.eps >= eps)
+            .unwrap_or(branch.len() - 1)
+            .max(1);
         let (p, q) = (&branch[i - 1], &branch[i]);
         let s = ((eps - p.eps) / (q.eps - p.eps)).clamp(0.0, 1.0);
         p.f0 + s * (q.f0 - p.f0)

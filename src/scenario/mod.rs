@@ -167,6 +167,7 @@ pub fn elastic_terms(topo: &Topology, x0: &[DVec3], lat: &Lattice) -> Vec<Box<dy
 
 /// A simulation of a Seung sheet (rest shape `x0`, start `x`) acted on by
 /// `tools`, with an optional contact model and the time step `dt`.
+#[allow(clippy::too_many_arguments)]
 pub fn simulation(
     topo: Topology,
     x0: Vec<DVec3>,
@@ -194,7 +195,10 @@ pub fn simulation(
 
 /// The tools of a scenario simulation.
 pub fn tools(sim: &Simulation) -> &Tools {
-    sim.confinement.as_ref().and_then(|c| c.as_tools()).expect("a scenario simulation has tools")
+    sim.confinement
+        .as_ref()
+        .and_then(|c| c.as_tools())
+        .expect("a scenario simulation has tools")
 }
 
 /// The tools of a scenario simulation, mutably.
@@ -388,6 +392,10 @@ mod tests {
         let tol = 1e-6 * lat.hinge_constant / lat.lattice_constant;
         let r = relax(&mut sim, tol, 100_000);
         assert!(r.converged && r.max_force < tol, "{r:?}");
-        assert!(sim.energies.potential() < 1e-6 * e0, "{} vs {e0}", sim.energies.potential());
+        assert!(
+            sim.energies.potential() < 1e-6 * e0,
+            "{} vs {e0}",
+            sim.energies.potential()
+        );
     }
 }

@@ -114,7 +114,9 @@ pub fn build(ratio: f64, o: &RidgeOptions, ramp_time: Option<f64>) -> Ridge {
     );
     let topo = Topology::build(mesh.node_count(), &mesh.triangles).expect("lattice mesh");
     let x0 = mesh.reference.clone();
-    let (lo, hi) = x0.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.x), h.max(p.x)));
+    let (lo, hi) = x0
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.x), h.max(p.x)));
     // Rows alternate between starting at the side and half a lattice
     // constant in: `clamp_columns` nodes of each row are held.
     let w = (o.clamp_columns as f64 - 0.49) * a;
@@ -248,7 +250,7 @@ pub fn run_dynamic(ratio: f64, o: &RidgeOptions) -> Result<(Ridge, RidgeResult),
             .step()
             .map_err(|e| ScenarioError::Failed(format!("ridge X/h = {ratio}: {e}")))?;
         steps += 1;
-        if steps > steps_ramp && steps % check == 0 {
+        if steps > steps_ramp && steps.is_multiple_of(check) {
             r.sim.sync();
             let (e, _, _) = r.energies();
             let ke = r.sim.kinetic_energy();
@@ -374,11 +376,16 @@ pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool)
         // E/κ: κ ∝ h³ differs between the ratios (X is fixed).
         let ly: Vec<f64> = qs.iter().map(|r| r.energy_over_kappa.ln()).collect();
         let (slope, _) = fit_line(&lx, &ly);
-        let _ = writeln!(t, "energy exponent d ln E / d ln(X/h) = {slope:.3} (theory 1/3 = 0.333)");
+        let _ = writeln!(
+            t,
+            "energy exponent d ln E / d ln(X/h) = {slope:.3} (theory 1/3 = 0.333)"
+        );
         summary["energy_exponent"] = serde_json::json!(slope);
     }
     for ratio in &o.ratios {
-        let a = results.iter().find(|r| r.x_over_h == *ratio && r.loading == "quasistatic");
+        let a = results
+            .iter()
+            .find(|r| r.x_over_h == *ratio && r.loading == "quasistatic");
         let b = results.iter().find(|r| r.x_over_h == *ratio && r.loading == "dynamic");
         if let (Some(a), Some(b)) = (a, b) {
             let _ = writeln!(
@@ -436,10 +443,7 @@ pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool)
             csv(&["energy_density_J_per_m2", "area_fraction"], &rows).as_bytes(),
         )?;
     }
-    sink.write(
-        "ridge.json",
-        serde_json::to_string_pretty(&summary).unwrap().as_bytes(),
-    )?;
+    sink.write("ridge.json", serde_json::to_string_pretty(&summary).unwrap().as_bytes())?;
     t.push_str(&sink.footer());
     Ok(t)
 }

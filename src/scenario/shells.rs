@@ -140,7 +140,10 @@ pub fn check(o: &ShellOptions) -> Result<(), ScenarioError> {
         ));
     }
     if !(o.speed > 0.0 && o.speed <= 0.05) {
-        return input(format!("--speed {}: the plate speed must be in (0, 0.05] sound speeds", o.speed));
+        return input(format!(
+            "--speed {}: the plate speed must be in (0, 0.05] sound speeds",
+            o.speed
+        ));
     }
     if !(o.strain > 0.0 && o.strain < 0.9) {
         return input(format!("--strain {}: must be in (0, 0.9)", o.strain));
@@ -155,7 +158,10 @@ pub fn check(o: &ShellOptions) -> Result<(), ScenarioError> {
 }
 
 /// Build and compress the shell.
-pub fn run(o: &ShellOptions, mut snapshot: impl FnMut(f64, &[DVec3], &[[u32; 3]])) -> Result<ShellResult, ScenarioError> {
+pub fn run(
+    o: &ShellOptions,
+    mut snapshot: impl FnMut(f64, &[DVec3], &[[u32; 3]]),
+) -> Result<ShellResult, ScenarioError> {
     check(o)?;
     let h = o.thickness.unwrap_or(1e-3);
     let mut a = o.a_over_h * h;
@@ -171,7 +177,13 @@ pub fn run(o: &ShellOptions, mut snapshot: impl FnMut(f64, &[DVec3], &[[u32; 3]]
                 q.min_edge
             ));
         }
-        let (lo, hi) = imp.mesh.positions.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, u), p| (l.min(p[2]), u.max(p[2])));
+        let (lo, hi) = imp
+            .mesh
+            .positions
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, u), p| {
+                (l.min(p[2]), u.max(p[2]))
+            });
         // Centre the mesh on z = 0 so the plates sit at ±H/2.
         let mut m = imp.mesh;
         let mid = 0.5 * (lo + hi);
@@ -231,7 +243,11 @@ pub fn run(o: &ShellOptions, mut snapshot: impl FnMut(f64, &[DVec3], &[[u32; 3]]
         )) as Box<dyn crate::contact::ContactModel>
     });
     // Contacts add about the pressure stiffness of a node's area.
-    let k_contact = if o.contacts { y / h * 3f64.sqrt() / 2.0 * a * a / h } else { 0.0 };
+    let k_contact = if o.contacts {
+        y / h * 3f64.sqrt() / 2.0 * a * a / h
+    } else {
+        0.0
+    };
     let dt = 0.5 * lat.stable_time_step(k_plate + k_contact);
     // Damping at the lowest axial frequency π c/H: the force curve is read
     // close to equilibrium without overdamping the collapse.
@@ -259,7 +275,8 @@ pub fn run(o: &ShellOptions, mut snapshot: impl FnMut(f64, &[DVec3], &[[u32; 3]]
     let yh2 = y * h * h;
     let mut samples = Vec::new();
     for step in 1..=total_steps {
-        sim.step().map_err(|e| ScenarioError::Failed(format!("{} compression: {e}", o.kind)))?;
+        sim.step()
+            .map_err(|e| ScenarioError::Failed(format!("{} compression: {e}", o.kind)))?;
         if step % every == 0 || step == total_steps {
             sim.sync();
             let t = super::tools(&sim);
@@ -282,7 +299,10 @@ pub fn run(o: &ShellOptions, mut snapshot: impl FnMut(f64, &[DVec3], &[[u32; 3]]
                 wall_strain: 1.0 - (mean_z(&sim.x, &upper) - mean_z(&sim.x, &lower)) / gauge0,
             });
             if !sim.energies.potential().is_finite() {
-                return Err(ScenarioError::Failed(format!("{} compression: energy not finite", o.kind)));
+                return Err(ScenarioError::Failed(format!(
+                    "{} compression: energy not finite",
+                    o.kind
+                )));
             }
             if next_snap < snap_at.len() && strain >= snap_at[next_snap] * o.strain - 1e-12 {
                 snapshot(strain, &sim.x, &triangles);
@@ -310,7 +330,11 @@ pub fn run(o: &ShellOptions, mut snapshot: impl FnMut(f64, &[DVec3], &[[u32; 3]]
         f64::NAN
     };
     let last = samples.last().unwrap();
-    let de = last.stretching + last.bending + last.contact + last.kinetic + super::tools(&sim).loads()[0].energy
+    let de = last.stretching
+        + last.bending
+        + last.contact
+        + last.kinetic
+        + super::tools(&sim).loads()[0].energy
         + super::tools(&sim).loads()[1].energy
         - e0;
     let balance_error = (last.work - de - last.dissipated).abs() / last.work.abs().max(1e-300);
