@@ -46,10 +46,14 @@ fn list_names_every_result() {
             "{id} missing from --list"
         );
     }
-    for id in ["ridge", "dcone", "box-can"] {
+    for id in ["dcone"] {
         let l = s.lines().position(|l| l.starts_with(&format!("{id} "))).unwrap();
         assert!(s.lines().nth(l).unwrap().contains("n/a"));
-        assert!(s.lines().nth(l + 2).unwrap().contains("needs issue 7 scenario"));
+        assert!(s.lines().nth(l + 2).unwrap().contains("does not yet give"));
+    }
+    for id in ["ridge", "ridge-focusing", "box-can"] {
+        let l = s.lines().position(|l| l.starts_with(&format!("{id} "))).unwrap();
+        assert!(!s.lines().nth(l).unwrap().contains("n/a"), "{id} should be available");
     }
 }
 
@@ -143,7 +147,7 @@ fn bad_input_is_refused_and_nothing_is_written() {
         (vec!["nosuchid"], "unknown result ID `nosuchid`"),
         (vec!["loop", "--scale", "0"], "--scale 0"),
         (vec!["loop", "--scale", "big"], "--scale big"),
-        (vec!["ridge"], "needs issue 7 scenario"),
+        (vec!["dcone"], "does not yet give"),
         (vec!["all", "loop"], "cannot be combined"),
         (vec![], "give result IDs"),
     ] {

@@ -447,7 +447,7 @@ pub fn focusing(ctx: &mut Ctx) -> Result<Page, ReproError> {
         Cmp::new("focusing slope of φ_A(ε), final state (mean of seeds)", ms_, -1.25, Tol::Abs(0.1), "0.1, our choice (the line-fit se understates)", "thesis fig. 4.2: \"φ_A ~ ε^(−5/4)\" (ridge theory, refs 51, 68)")
             .note(&format!("± {ss:.3}; per seed {sl:.3?}")),
         Cmp::new("B/S, final state (mean of seeds)", mb, 5.0, Tol::Rel(0.3), "", "thesis §4.1: \"the predicted B/S = 5 ratio\" (a single ridge)")
-            .not_comparable(&format!("± {sb:.2}; B/S = 5 is a single-ridge law (fig. 4.1, `ridge`, needs issue 7); a crumpled sheet has facets and vertices too")),
+            .not_comparable(&format!("± {sb:.2}; B/S = 5 is a single-ridge law (fig. 4.1: see `ridge`); a crumpled sheet has facets and vertices too")),
     ];
     let mut figures = Vec::new();
     if let Some(m) = ms.first() {
@@ -474,7 +474,7 @@ pub fn focusing(ctx: &mut Ctx) -> Result<Page, ReproError> {
     }
     Ok(with_status(&ms, Page {
         title: "energy focusing in crumpled sheets".into(),
-        summary: "The area fraction φ_A(ε) with energy density above ε in the final crumpled states, fitted between φ_A = 0.5 and 0.01 as by `crumple analyze`. The thesis shows this for a single ridge (fig. 4.2); the single-ridge case is `ridge-focusing` (needs issue 7).".into(),
+        summary: "The area fraction φ_A(ε) with energy density above ε in the final crumpled states, fitted between φ_A = 0.5 and 0.01 as by `crumple analyze`. The thesis shows this for a single ridge (fig. 4.2); the single-ridge case is `ridge-focusing`.".into(),
         scaling: scaling_text(lh, ms.len()),
         rows,
         figures,

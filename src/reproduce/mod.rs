@@ -18,6 +18,7 @@
 mod crumpling;
 mod page;
 mod rod_ids;
+mod scenario_ids;
 mod theory_ids;
 mod thermal;
 
@@ -77,7 +78,7 @@ pub struct Entry {
     pub runner: Runner,
 }
 
-const NEEDS_ISSUE_7: &str = "needs issue 7 scenario, not yet available";
+const NEEDS_ISSUE_7: &str = "the d-cone scenario (`crumple scenario dcone`) runs but does not yet give a converged thin-sheet d-cone (README, 3D confinement scenarios)";
 
 /// Every result, in the order of `--list` and `all`.
 pub fn registry() -> Vec<Entry> {
@@ -167,17 +168,17 @@ pub fn registry() -> Vec<Entry> {
             id: "ridge",
             source: "thesis fig. 4.1",
             compares: "single-ridge energy ∝ κ(X/h)^(1/3) φ^(7/3) and B/S ≈ 5–6.3",
-            default_size: "—",
-            paper_scale: 1.0,
-            runner: Unavailable(NEEDS_ISSUE_7),
+            default_size: "X/h = 25, 50, 100 at 40 lattice constants (quasi-static); ≈ 2 min",
+            paper_scale: 28.0,
+            runner: Run(scenario_ids::ridge),
         },
         Entry {
             id: "ridge-focusing",
             source: "thesis fig. 4.2",
             compares: "energy focusing φ_A(ε) ~ ε^(−5/4) in a single ridge",
-            default_size: "—",
-            paper_scale: 1.0,
-            runner: Unavailable(NEEDS_ISSUE_7),
+            default_size: "X/h = 100 at 40 lattice constants (quasi-static); ≈ 1 min",
+            paper_scale: 32.0,
+            runner: Run(scenario_ids::ridge_focusing),
         },
         Entry {
             id: "energies",
@@ -283,9 +284,9 @@ pub fn registry() -> Vec<Entry> {
             id: "box-can",
             source: "thesis fig. 6.2, appendix A",
             compares: "box and can between plates: F_c/(Yh²) ≈ 3.8 (can), ≈ 1.7 (box)",
-            default_size: "—",
-            paper_scale: 1.0,
-            runner: Unavailable(NEEDS_ISSUE_7),
+            default_size: "can R/h = 10, box L/h = 12 (a = h); ≈ 1 min",
+            paper_scale: 50.0,
+            runner: Run(scenario_ids::box_can),
         },
     ]
 }

@@ -417,7 +417,7 @@ pub fn dcone_theory(ctx: &mut Ctx) -> Result<Page, ReproError> {
     )?;
     Ok(Page {
         title: "d-cone tables 1–2 and force curve (theory)".into(),
-        summary: "The conical elastica of Cerda & Mahadevan 2005 §4 recomputed: roots of g(x) for one and two folds (tables 1, 2) and the large-deflection continuation of the one-fold d-cone (fig. 13, §4g). This reproduces the paper's own calculations; a simulated sheet in a frame is the separate result `dcone` (needs issue 7).".into(),
+        summary: "The conical elastica of Cerda & Mahadevan 2005 §4 recomputed: roots of g(x) for one and two folds (tables 1, 2) and the large-deflection continuation of the one-fold d-cone (fig. 13, §4g). This reproduces the paper's own calculations; a simulated sheet in a frame is the separate result `dcone` (not yet validated).".into(),
         scaling: "Theory: no size.".into(),
         rows,
         figures: vec![(f1, "F0(ε) and a² (fig. 13)".into())],

@@ -1,0 +1,249 @@
+//! Results of the 3D confinement scenarios (`crumple scenario`): `ridge`,
+//! `ridge-focusing`, `box-can`.
+
+use super::page::{Cmp, Page, Tol};
+use super::{Ctx, ReproError};
+use crate::plot::chart::{AxisScale, Chart, Series};
+use crate::scenario::ridge::{self, RidgeOptions, RidgeResult};
+use crate::scenario::shells::{self, ShellOptions};
+
+fn failed(e: crate::scenario::ScenarioError) -> ReproError {
+    ReproError::Failed(e.to_string())
+}
+
+/// Ridge options at a scale: lattice constants along X = 40 × scale.
+fn ridge_options(scale: f64) -> RidgeOptions {
+    RidgeOptions {
+        ratios: vec![25.0, 50.0, 100.0],
+        nodes: ((40.0 * scale).round() as usize).max(12),
+        ..RidgeOptions::default()
+    }
+}
+
+fn ridge_runs(ctx: &mut Ctx, o: &RidgeOptions) -> Result<Vec<(RidgeResult, Vec<(f64, f64)>)>, ReproError> {
+    let mut out = Vec::new();
+    for &r in &o.ratios {
+        ctx.say(&format!(
+            "single ridge X/h = {r}, {} lattice constants along X",
+            o.nodes
+        ));
+        let (ridge, res) = ridge::run_quasi_static(r, o).map_err(failed)?;
+        out.push((res, ridge.focusing().1));
+    }
+    let cfg = format!(
+        "# crumple scenario ridge (quasi-static)\n{}\n",
+        toml::to_string(o).unwrap_or_default()
+    );
+    ctx.write("config.toml", cfg.as_bytes(), "the ridge options used")?;
+    Ok(out)
+}
+
+/// `ridge`: thesis §4.1, fig. 4.1.
+pub fn ridge(ctx: &mut Ctx) -> Result<Page, ReproError> {
+    let o = ridge_options(ctx.scale);
+    let runs = ridge_runs(ctx, &o)?;
+    let q = "thesis §4.1: \"The explicit ridge energies also approached E ≈ κ(X/h)^{1/3}φ^{7/3}\"";
+    let qb =
+        "thesis §4.1: B/S \"close to the expected value (≈ 6.3 for the elastic ridge)\" at X/h ≈ 1100; theory B = 5S";
+    let mut rows = Vec::new();
+    for (r, _) in &runs {
+        rows.push(Cmp::new(
+            &format!("E/(κ (X/h)^(1/3) φ^(7/3)) at X/h = {}", r.x_over_h),
+            r.scaled_energy,
+            1.0,
+            Tol::Rel(0.25),
+            "\"near 1\" (no error bar given): 25 %",
+            q,
+        ));
+    }
+    let lx: Vec<f64> = runs.iter().map(|(r, _)| r.x_over_h.ln()).collect();
+    let ly: Vec<f64> = runs.iter().map(|(r, _)| r.energy_over_kappa.ln()).collect();
+    let (slope, _) = crate::scenario::fit_line(&lx, &ly);
+    rows.push(Cmp::new(
+        "energy exponent d ln E / d ln(X/h)",
+        slope,
+        1.0 / 3.0,
+        Tol::Abs(0.05),
+        "our choice: ±0.05 on the exponent",
+        "Lobkovsky's E ∝ (X/h)^(1/3) (thesis eq. 2.19, §4.1)",
+    ));
+    let longest = &runs.last().unwrap().0;
+    rows.push(Cmp::new(
+        &format!("B/S at X/h = {}", longest.x_over_h),
+        longest.bending_over_stretching,
+        5.0,
+        Tol::Rel(0.3),
+        "the thesis' own 6.3 at X/h = 1100 is 26 % above 5: 30 %",
+        qb,
+    ));
+    let xs: Vec<f64> = runs.iter().map(|(r, _)| r.x_over_h).collect();
+    let es: Vec<f64> = runs.iter().map(|(r, _)| r.energy_over_kappa).collect();
+    let phi73 = o.phi.powf(7.0 / 3.0);
+    let c = Chart::new("Single ridge: energy vs length")
+        .x_label("X/h")
+        .y_label("E/κ")
+        .log_x()
+        .log_y()
+        .with(Series::line_markers("crumple (quasi-static)", &xs, &es))
+        .with(Series::function(
+            "(X/h)^(1/3) φ^(7/3)",
+            xs[0],
+            xs[xs.len() - 1],
+            20,
+            AxisScale::Log10,
+            move |x| x.powf(1.0 / 3.0) * phi73,
+        ));
+    let f = ctx.chart("ridge_energy", &c, "ridge energy vs X/h beside the scaling law")?;
+    Ok(Page {
+        title: "single ridge: energy scaling and B/S".into(),
+        summary: "A sheet X × 4X/√3 whose short sides are clamped and bent into a V by φ = π/2 (`crumple scenario ridge`), relaxed quasi-statically (8 increments, FIRE); the energy excludes the elements carried by the clamps.".into(),
+        scaling: format!(
+            "X/h = 25–100 at {} lattice constants along X (Seung lattice); the thesis used X/h up to 1100 on 1280 × 640 lattices (`--scale 4` gives 160).",
+            o.nodes
+        ),
+        rows,
+        figures: vec![(f, "E/κ vs X/h".into())],
+        configs: vec![("config.toml".into(), "ridge options".into())],
+        notes: vec![
+            "The exponent is resolution-limited at these sizes: at X/h = 100, 80 instead of 40 lattice constants raise E by 11 % (README, 3D confinement scenarios).".into(),
+            "B/S is high because the held sides force a sharp V (one hinge line) near the vertices.".into(),
+        ],
+        ..Default::default()
+    })
+}
+
+/// `ridge-focusing`: thesis fig. 4.2.
+pub fn ridge_focusing(ctx: &mut Ctx) -> Result<Page, ReproError> {
+    let o = RidgeOptions {
+        ratios: vec![100.0],
+        ..ridge_options(ctx.scale)
+    };
+    let runs = ridge_runs(ctx, &o)?;
+    let (r, curve) = &runs[0];
+    let rows = vec![Cmp::new(
+        "slope of log φ_A vs log ε (area fractions 1–30 %)",
+        r.focusing_slope,
+        -1.25,
+        Tol::Abs(0.15),
+        "our choice: ±0.15 on the exponent",
+        "thesis fig. 4.2: \"φ_A ∼ ε^{-5/4}\"",
+    )];
+    let (d, a): (Vec<f64>, Vec<f64>) = curve.iter().copied().unzip();
+    let (lo, hi) = (d[d.len() - 1].max(d[0] * 1e-6), d[0]);
+    let ref_at = curve.iter().find(|(_, f)| *f >= 0.05).copied().unwrap_or(curve[0]);
+    let c = Chart::new("Energy focusing in a single ridge")
+        .x_label("energy density ε (J/m²)")
+        .y_label("area fraction φ_A(ε)")
+        .log_x()
+        .log_y()
+        .with(Series::line("crumple", &d, &a))
+        .with(Series::function(
+            "∝ ε^(−5/4)",
+            lo.max(ref_at.0 * 0.05),
+            hi,
+            20,
+            AxisScale::Log10,
+            move |e| ref_at.1 * (e / ref_at.0).powf(-1.25),
+        ));
+    let f = ctx.chart("ridge_focusing", &c, "area fraction above an energy density")?;
+    Ok(Page {
+        title: "energy focusing in a single ridge".into(),
+        summary: "The fraction φ_A(ε) of the free sheet whose energy density exceeds ε, for the ridge of `crumple scenario ridge` at X/h = 100.".into(),
+        scaling: format!("X/h = 100 at {} lattice constants; the thesis: X/h ≈ 1100, 1280 × 640.", o.nodes),
+        rows,
+        figures: vec![(f, "φ_A(ε)".into())],
+        configs: vec![("config.toml".into(), "ridge options".into())],
+        notes: vec!["The fitted range of area fractions is ours; the thesis does not state one.".into()],
+        ..Default::default()
+    })
+}
+
+/// `box-can`: thesis appendix A, fig. 6.2.
+pub fn box_can(ctx: &mut Ctx) -> Result<Page, ReproError> {
+    let s = ctx.scale;
+    let can_o = ShellOptions {
+        size: (10.0 * s).max(6.0),
+        strain: 0.12,
+        samples: 120,
+        ..ShellOptions::can()
+    };
+    let box_o = ShellOptions {
+        size: (12.0 * s).max(8.0),
+        strain: 0.3,
+        samples: 120,
+        ..ShellOptions::cube()
+    };
+    ctx.say(&format!("can R/h = {} between plates", can_o.size));
+    let can = shells::run(&can_o, |_, _, _| {}).map_err(failed)?;
+    ctx.say(&format!("box L/h = {} between plates", box_o.size));
+    let bx = shells::run(&box_o, |_, _, _| {}).map_err(failed)?;
+    let cfg = format!(
+        "# crumple scenario can / box\n[can]\n{}\n[box]\n{}\n",
+        toml::to_string(&can_o).unwrap_or_default(),
+        toml::to_string(&box_o).unwrap_or_default()
+    );
+    ctx.write("config.toml", cfg.as_bytes(), "the shell options used")?;
+    let rows = vec![
+        Cmp::new(
+            "can peak force F/(Y h²)",
+            can.peak_force,
+            3.8,
+            Tol::Rel(0.05),
+            "our choice: 5 % (the thesis: \"agreed, within the accuracy of the simulation model\")",
+            "thesis eq. 6.1: \"F_c = 3.8Yh²\" (ν = 0.3; 3.85 for ν = 1/3)",
+        ),
+        Cmp::new(
+            "can wall stiffness / 2πRhY",
+            can.stiffness / can.membrane_stiffness,
+            1.0,
+            Tol::Rel(0.03),
+            "membrane theory; our choice: 3 %",
+            "uniform in-plane compression before the critical load (thesis appendix A)",
+        ),
+        Cmp::new(
+            "box peak force F/(Y h²)",
+            bx.peak_force,
+            1.7,
+            Tol::Rel(0.15),
+            "read off fig. 6.2: 15 %",
+            "thesis appendix A: \"F_b/(Yh²) ≈ 1.7\" (L/h = 1000)",
+        )
+        .not_comparable("L/h = 12 here against 1000 in the thesis; the box's strength depends on L/h"),
+        Cmp::info(
+            "box peak strain / can peak strain",
+            bx.peak_strain / can.peak_strain,
+            "thesis: the box peaks at \"a more than an order of magnitude higher compression\" (L/h = 1000)",
+        ),
+    ];
+    let curve =
+        |r: &shells::ShellResult| -> (Vec<f64>, Vec<f64>) { r.samples.iter().map(|s| (s.strain, s.force)).unzip() };
+    let (ce, cf) = curve(&can);
+    let (be, bf) = curve(&bx);
+    let c = Chart::new("Compression between plates (thesis fig. 6.2)")
+        .x_label("relative compression ε")
+        .y_label("F/(Y h²)")
+        .with(Series::line(&format!("can R/h = {}", can_o.size), &ce, &cf))
+        .with(Series::line(&format!("box L/h = {}", box_o.size), &be, &bf))
+        .with(Series::function(
+            "classical 3.85",
+            0.0,
+            0.3,
+            2,
+            AxisScale::Linear,
+            |_| 3.848,
+        ));
+    let f = ctx.chart("box_can", &c, "force vs compression, box and can")?;
+    Ok(Page {
+        title: "box and can between plates".into(),
+        summary: "Closed thin-walled can and box (lids joined to the walls) compressed between frictionless plates at 2·10⁻³ of the sound speed, with triangle self-contacts (`crumple scenario can`, `crumple scenario box`).".into(),
+        scaling: format!(
+            "can R/h = {} (thesis 500), box L/h = {} (thesis 1000), a = h; `--scale` multiplies both sizes.",
+            can_o.size, box_o.size
+        ),
+        rows,
+        figures: vec![(f, "F/(Yh²) vs ε".into())],
+        configs: vec![("config.toml".into(), "shell options".into())],
+        notes: vec!["A can this thick (R/h = 10) softens smoothly after its peak instead of collapsing abruptly into diamond buckles.".into()],
+        ..Default::default()
+    })
+}
