@@ -20,7 +20,10 @@ fn ridge_options(scale: f64) -> RidgeOptions {
     }
 }
 
-fn ridge_runs(ctx: &mut Ctx, o: &RidgeOptions) -> Result<Vec<(RidgeResult, Vec<(f64, f64)>)>, ReproError> {
+/// A ridge result and its focusing curve (energy density, area fraction).
+type RidgeRun = (RidgeResult, Vec<(f64, f64)>);
+
+fn ridge_runs(ctx: &mut Ctx, o: &RidgeOptions) -> Result<Vec<RidgeRun>, ReproError> {
     let mut out = Vec::new();
     for &r in &o.ratios {
         ctx.say(&format!(
