@@ -46,11 +46,9 @@ fn list_names_every_result() {
             "{id} missing from --list"
         );
     }
-    for id in ["dcone"] {
-        let l = s.lines().position(|l| l.starts_with(&format!("{id} "))).unwrap();
-        assert!(s.lines().nth(l).unwrap().contains("n/a"));
-        assert!(s.lines().nth(l + 2).unwrap().contains("does not yet give"));
-    }
+    let l = s.lines().position(|l| l.starts_with("dcone ")).unwrap();
+    assert!(s.lines().nth(l).unwrap().contains("n/a"));
+    assert!(s.lines().nth(l + 2).unwrap().contains("does not yet give"));
     for id in ["ridge", "ridge-focusing", "box-can"] {
         let l = s.lines().position(|l| l.starts_with(&format!("{id} "))).unwrap();
         assert!(!s.lines().nth(l).unwrap().contains("n/a"), "{id} should be available");
