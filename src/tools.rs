@@ -109,7 +109,9 @@ impl Shape {
     }
 }
 
-/// A rigid tool moving at `velocity` from `origin` until `stop_time`.
+/// A rigid tool moving at `velocity` from `origin` until `stop_time`
+/// (prescribed motion), or, when `drive` is set, a rigid body of a given
+/// mass pushed by a prescribed force and by the sheet (prescribed force).
 #[derive(Clone, Debug)]
 pub struct Tool {
     pub name: String,
@@ -122,14 +124,34 @@ pub struct Tool {
     pub stop_time: f64,
     /// Penalty stiffness k per node (N/m).
     pub stiffness: f64,
+    /// Prescribed force instead of prescribed motion.
+    pub drive: Option<ForceDrive>,
+}
+
+/// A force-driven tool: mass M, applied force F and its current position
+/// and velocity, advanced by M dv/dt = F + (force of the sheet on it)
+/// (symplectic Euler in [`Confinement::advance`]).
+#[derive(Clone, Copy, Debug)]
+pub struct ForceDrive {
+    pub mass: f64,
+    pub force: DVec3,
+    pub position: DVec3,
+    pub velocity: DVec3,
 }
 
 impl Tool {
     pub fn position(&self, t: f64) -> DVec3 {
-        self.origin + self.velocity * t.min(self.stop_time)
+        match &self.drive {
+            Some(d) => d.position,
+            None => self.origin + self.velocity * t.min(self.stop_time),
+        }
     }
     fn velocity_at(&self, t: f64) -> DVec3 {
-        if t < self.stop_time { self.velocity } else { DVec3::ZERO }
+        match &self.drive {
+            Some(d) => d.velocity,
+            None if t < self.stop_time => self.velocity,
+            None => DVec3::ZERO,
+        }
     }
 }
 
@@ -370,6 +392,12 @@ impl Confinement for Tools {
     fn advance(&mut self, dt: f64) {
         self.time += dt;
         self.since += dt;
+        for (tool, load) in self.tools.iter_mut().zip(&self.loads) {
+            if let Some(d) = &mut tool.drive {
+                d.velocity += (d.force + load.force) * (dt / d.mass);
+                d.position += d.velocity * dt;
+            }
+        }
     }
     fn take_work(&mut self) -> f64 {
         std::mem::take(&mut self.work)
@@ -412,7 +440,12 @@ impl Confinement for Tools {
         depth
     }
     fn save_state(&self) -> Vec<f64> {
-        vec![self.time]
+        let mut s = vec![self.time];
+        for d in self.tools.iter().filter_map(|t| t.drive.as_ref()) {
+            s.extend(d.position.to_array());
+            s.extend(d.velocity.to_array());
+        }
+        s
     }
     fn as_tools(&self) -> Option<&Tools> {
         Some(self)
@@ -421,9 +454,21 @@ impl Confinement for Tools {
         Some(self)
     }
     fn restore_state(&mut self, s: &[f64]) -> Result<(), String> {
-        let [t] = s
-            .try_into()
-            .map_err(|_| format!("tools state has {} values, expected 1", s.len()))?;
+        let driven = self.tools.iter().filter(|t| t.drive.is_some()).count();
+        if s.len() != 1 + 6 * driven {
+            return Err(format!(
+                "tools state has {} values, expected {}",
+                s.len(),
+                1 + 6 * driven
+            ));
+        }
+        let mut k = 1;
+        for d in self.tools.iter_mut().filter_map(|t| t.drive.as_mut()) {
+            d.position = DVec3::new(s[k], s[k + 1], s[k + 2]);
+            d.velocity = DVec3::new(s[k + 3], s[k + 4], s[k + 5]);
+            k += 6;
+        }
+        let t = s[0];
         self.time = t;
         self.since = 0.0;
         self.prev_power = 0.0;
@@ -459,6 +504,7 @@ mod tests {
             velocity: v,
             stop_time: 10.0,
             stiffness: 3.0,
+            drive: None,
         };
         let tools = vec![
             mk("plate", Shape::Plane { normal: ax }, ax * -0.4),
@@ -564,6 +610,7 @@ mod tests {
             velocity: DVec3::ZERO,
             stop_time: f64::INFINITY,
             stiffness: 1.0,
+            drive: None,
         };
         let mut t = Tools::new(vec![plate], vec![], 0.2, 2);
         // Midplane at z = 0.95: its upper face (0.1 above) is 0.05 inside.
@@ -576,5 +623,63 @@ mod tests {
         assert!(e.contains("sphere radius"), "{e}");
         let e = Shape::Plane { normal: DVec3::X * 2.0 }.validate().unwrap_err();
         assert!(e.contains("unit"), "{e}");
+    }
+
+    #[test]
+    fn a_force_driven_plate_conserves_its_energy_and_balances_the_load() {
+        // Fixed nodes; a plate of mass M pushed down by F onto them. With no
+        // damping, E_contact + ½Mv² − F·p is conserved (to O(Δt²)); the
+        // time-averaged contact force equals F.
+        let x: Vec<DVec3> = cloud(300, 8).iter().map(|p| DVec3::new(p.x, p.y, 0.05 * p.z)).collect();
+        let (m, f) = (2.0, DVec3::new(0.0, 0.0, -0.5));
+        let plate = Tool {
+            name: "weight".into(),
+            shape: Shape::Plane { normal: DVec3::NEG_Z },
+            origin: DVec3::ZERO,
+            velocity: DVec3::ZERO,
+            stop_time: f64::INFINITY,
+            stiffness: 50.0,
+            drive: Some(ForceDrive {
+                mass: m,
+                force: f,
+                position: DVec3::new(0.0, 0.0, 0.1),
+                velocity: DVec3::ZERO,
+            }),
+        };
+        let mut t = Tools::new(vec![plate], vec![], 0.02, x.len());
+        let mut fx = vec![DVec3::ZERO; x.len()];
+        let total = |t: &Tools, e: f64| {
+            let d = t.tools[0].drive.unwrap();
+            e + 0.5 * m * d.velocity.length_squared() - f.dot(d.position)
+        };
+        let mut e = t.add_forces(&x, &mut fx);
+        let h0 = total(&t, e);
+        let (mut h_err, mut mean_force, mut n, mut touched) = (0.0f64, 0.0, 0, 0);
+        let dt = 2e-3;
+        for step in 0..20_000 {
+            // Kick-drift (symplectic Euler) through `advance`.
+            t.advance(dt);
+            e = t.add_forces(&x, &mut fx);
+            h_err = h_err.max((total(&t, e) - h0).abs());
+            touched = touched.max(t.loads()[0].contacts);
+            if step >= 5_000 {
+                mean_force += t.loads()[0].force.z;
+                n += 1;
+            }
+        }
+        assert!(touched > 0, "the plate must reach the nodes");
+        assert!(h_err < 2e-2 * f.length() * 0.1, "energy drift {h_err}");
+        let mean = mean_force / n as f64;
+        assert!(
+            (mean + f.z).abs() < 0.05 * f.z.abs(),
+            "mean contact force {mean} vs {}",
+            -f.z
+        );
+        // The drive state is checkpointed.
+        let s = t.save_state();
+        let mut u = Tools::new(t.tools.clone(), vec![], 0.02, x.len());
+        u.restore_state(&s).unwrap();
+        assert_eq!(u.tools[0].drive.unwrap().position, t.tools[0].drive.unwrap().position);
+        assert!(u.restore_state(&s[..1]).is_err());
     }
 }

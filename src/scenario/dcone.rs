@@ -153,6 +153,7 @@ pub fn run(o: &DconeOptions) -> Result<(Vec<DconeState>, Lattice, usize), Scenar
         velocity: DVec3::ZERO,
         stop_time: f64::INFINITY,
         stiffness: k,
+        drive: None,
     };
     let push = DVec3::new(o.offset * r, 0.0, 0.0);
     let hub: Vec<u32> = (0..x0.len() as u32)

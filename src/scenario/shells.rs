@@ -218,6 +218,7 @@ pub fn run(
         velocity: vel,
         stop_time: travel / v,
         stiffness: k_plate,
+        drive: None,
     };
     let tools = Tools::new(
         vec![
