@@ -296,70 +296,49 @@ enum ScenarioCmd {
     },
     /// Closed can between plates (thesis appendix A): F/(Yh²) vs ε, peak vs 3.85 (classical).
     Can {
-        /// R/h (default 40).
-        #[arg(long, allow_negative_numbers = true)]
-        size: Option<f64>,
-        /// Height over R (default 2).
-        #[arg(long, allow_negative_numbers = true)]
-        aspect: Option<f64>,
-        /// Lattice constant a/h (at least 1 with contacts).
-        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-        a_over_h: f64,
-        /// Plate speed in sound speeds √(Y/ρ).
-        #[arg(long, default_value_t = 2e-3, allow_negative_numbers = true)]
-        speed: f64,
-        /// Final relative compression ε.
-        #[arg(long, allow_negative_numbers = true)]
-        strain: Option<f64>,
-        /// Switch self-contact off.
-        #[arg(long)]
-        no_contacts: bool,
-        /// Rows of the force curve.
-        #[arg(long, default_value_t = 400)]
-        samples: usize,
-        /// Random perturbation of the nodes, in units of a.
-        #[arg(long, default_value_t = 1e-3, allow_negative_numbers = true)]
-        imperfection: f64,
-        /// Output folder (none: print only).
-        #[arg(short, long)]
-        out: Option<PathBuf>,
-        /// Replace the files of a non-empty output folder.
-        #[arg(long)]
-        overwrite: bool,
+        #[command(flatten)]
+        args: ShellArgs,
     },
     /// Closed box between plates (thesis appendix A): F/(Yh²) vs ε, peak vs 1.7 (fig. 6.2).
     Box {
-        /// Side L/h (default 50).
-        #[arg(long, allow_negative_numbers = true)]
-        size: Option<f64>,
-        /// Height over L (default 1).
-        #[arg(long, allow_negative_numbers = true)]
-        aspect: Option<f64>,
-        /// Lattice constant a/h (at least 1 with contacts).
-        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-        a_over_h: f64,
-        /// Plate speed in sound speeds √(Y/ρ).
-        #[arg(long, default_value_t = 2e-3, allow_negative_numbers = true)]
-        speed: f64,
-        /// Final relative compression ε.
-        #[arg(long, allow_negative_numbers = true)]
-        strain: Option<f64>,
-        /// Switch self-contact off.
-        #[arg(long)]
-        no_contacts: bool,
-        /// Rows of the force curve.
-        #[arg(long, default_value_t = 400)]
-        samples: usize,
-        /// Random perturbation of the nodes, in units of a.
-        #[arg(long, default_value_t = 1e-3, allow_negative_numbers = true)]
-        imperfection: f64,
-        /// Output folder (none: print only).
-        #[arg(short, long)]
-        out: Option<PathBuf>,
-        /// Replace the files of a non-empty output folder.
-        #[arg(long)]
-        overwrite: bool,
+        #[command(flatten)]
+        args: ShellArgs,
     },
+}
+
+/// Options of `scenario can` and `scenario box`.
+#[derive(clap::Args)]
+struct ShellArgs {
+    /// Can: R/h (default 40); box: side L/h (default 50).
+    #[arg(long, allow_negative_numbers = true)]
+    size: Option<f64>,
+    /// Height over R (can, default 2) or over L (box, default 1).
+    #[arg(long, allow_negative_numbers = true)]
+    aspect: Option<f64>,
+    /// Lattice constant a/h (at least 1 with contacts).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    a_over_h: f64,
+    /// Plate speed in sound speeds √(Y/ρ).
+    #[arg(long, default_value_t = 2e-3, allow_negative_numbers = true)]
+    speed: f64,
+    /// Final relative compression ε (default 0.05 can, 0.2 box).
+    #[arg(long, allow_negative_numbers = true)]
+    strain: Option<f64>,
+    /// Switch self-contact off.
+    #[arg(long)]
+    no_contacts: bool,
+    /// Rows of the force curve.
+    #[arg(long, default_value_t = 400)]
+    samples: usize,
+    /// Random perturbation of the nodes, in units of a.
+    #[arg(long, default_value_t = 1e-3, allow_negative_numbers = true)]
+    imperfection: f64,
+    /// Output folder (none: print only).
+    #[arg(short, long)]
+    out: Option<PathBuf>,
+    /// Replace the files of a non-empty output folder.
+    #[arg(long)]
+    overwrite: bool,
 }
 
 #[derive(Subcommand)]
@@ -512,47 +491,24 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
             out.as_deref(),
             overwrite,
         ),
-        ScenarioCmd::Can {
-            size,
-            aspect,
-            a_over_h,
-            speed,
-            strain,
-            no_contacts,
-            samples,
-            imperfection,
-            out,
-            overwrite,
-        }
-        | ScenarioCmd::Box {
-            size,
-            aspect,
-            a_over_h,
-            speed,
-            strain,
-            no_contacts,
-            samples,
-            imperfection,
-            out,
-            overwrite,
-        } => {
+        ScenarioCmd::Can { args: a } | ScenarioCmd::Box { args: a } => {
             let d = if is_can {
                 sc::shells::ShellOptions::can()
             } else {
                 sc::shells::ShellOptions::cube()
             };
             let o = sc::shells::ShellOptions {
-                size: size.unwrap_or(d.size),
-                aspect: aspect.unwrap_or(d.aspect),
-                a_over_h,
-                speed,
-                strain: strain.unwrap_or(d.strain),
-                contacts: !no_contacts,
-                samples,
-                imperfection,
+                size: a.size.unwrap_or(d.size),
+                aspect: a.aspect.unwrap_or(d.aspect),
+                a_over_h: a.a_over_h,
+                speed: a.speed,
+                strain: a.strain.unwrap_or(d.strain),
+                contacts: !a.no_contacts,
+                samples: a.samples,
+                imperfection: a.imperfection,
                 ..d
             };
-            sc::shells::command(&o, out.as_deref(), overwrite)
+            sc::shells::command(&o, a.out.as_deref(), a.overwrite)
         }
 
         ScenarioCmd::Ridge {
