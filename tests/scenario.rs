@@ -344,3 +344,34 @@ fn dcone_seeded_with_one_fold_relaxes_to_one_fold_of_the_same_width_from_two_see
     }
     assert!(widths[0][1] > widths[0][0], "the fold widens with ε: {widths:?}");
 }
+
+#[test]
+fn dcone_unseeded_with_an_off_centre_push_buckles_into_one_fold() {
+    use crumple::scenario::dcone::{self, DconeOptions};
+    // No fold seed: the axisymmetric cone of the first depth with random
+    // heights (1 % of a), pushed 5 % of R off centre (an imperfection that
+    // breaks the symmetry), Rp/h = 100, 16 lattice constants. At ε = 0.1
+    // (d = 5h) the sheet is still axisymmetric; by ε = 0.2 it has buckled
+    // into a single fold (README: 119.3° and 130.0° at ε = 0.2, 0.3, the
+    // seeded runs' 115.8° and 127.0° within 4°).
+    let (states, _, _) = dcone::run(&DconeOptions {
+        rp_over_h: 100.0,
+        nodes: 16,
+        eps: vec![0.1, 0.2, 0.3],
+        tolerance: 1e-3,
+        seed_width: 0.0,
+        offset: 0.05,
+        ..DconeOptions::default()
+    })
+    .unwrap();
+    assert!(states.iter().all(|s| s.converged), "{states:?}");
+    assert_eq!(states[0].folds, 0, "still axisymmetric at d = 5h: {:?}", states[0]);
+    let th = dcone::theory_free_width().to_degrees();
+    for s in &states[1..] {
+        assert_eq!(s.folds, 1, "{s:?}");
+        assert!(s.fit_residual < 0.03, "{s:?}");
+        let w = s.free_width.to_degrees();
+        assert!((w / th - 1.0).abs() < 0.20, "2s_c = {w}° vs {th}°");
+    }
+    assert!(states[2].free_width > states[1].free_width, "the fold widens with ε: {states:?}");
+}
