@@ -373,5 +373,8 @@ fn dcone_unseeded_with_an_off_centre_push_buckles_into_one_fold() {
         let w = s.free_width.to_degrees();
         assert!((w / th - 1.0).abs() < 0.20, "2s_c = {w}° vs {th}°");
     }
-    assert!(states[2].free_width > states[1].free_width, "the fold widens with ε: {states:?}");
+    assert!(
+        states[2].free_width > states[1].free_width,
+        "the fold widens with ε: {states:?}"
+    );
 }

@@ -97,8 +97,12 @@ pub struct DconeState {
     /// elevation excess is above LIFT_FRACTION of the largest (and h/4 at
     /// the rim); theory: [`theory_width_at`].
     pub width_at_fraction: f64,
-    /// Largest lift of the sheet above the rim (m).
+    /// Largest lift of the sheet above the rim's contact height on the
+    /// measuring circle (m).
     pub max_lift: f64,
+    /// Radius of the measuring circle over the rim radius: 1, or less
+    /// where the sheet does not cover every rim azimuth.
+    pub measure_radius: f64,
     /// Number of regions whose elevation excess is above LIFT_FRACTION of
     /// the largest (and h/4 at the rim): the folds.
     pub folds: usize,
@@ -435,24 +439,40 @@ pub fn fit_fold(lift: &[f64], period: f64) -> (f64, f64, f64, f64) {
 }
 
 /// The fold measured on the unit sphere of generator directions: from the
-/// rim lift profile (`lift` at equal rim azimuths about the rim centre
-/// `centre`, rim radius `r`, contact height `contact_z`) and the cone tip
-/// `tip` (the push point at depth d), the generator direction u through
-/// each rim point, its elevation excess α − α_c over the generator that
-/// touches the rim, and the arc length s along the curve u. Returns the
-/// excess resampled at `n` equal steps of s, the total arc length S (2π for
-/// an inextensible cone) and the rim azimuth at each resampled s.
-pub fn sphere_profile(lift: &[f64], centre: DVec3, r: f64, contact_z: f64, tip: DVec3) -> (Vec<f64>, f64, Vec<f64>) {
+/// lift profile (`lift` at equal azimuths on the circle of radius `rho`
+/// about the rim centre `centre`, heights above the rim's contact height
+/// `contact_z`), the rim radius `r` and the cone tip `tip` (the push point
+/// at depth d), the generator direction u through each circle point, its
+/// elevation excess α − α_c over the generator that touches the rim along
+/// the same horizontal ray from the tip, and the arc length s along the
+/// curve u. For a cone the result does not depend on `rho`; `rho` < `r`
+/// measures folds so steep that their generators no longer reach over the
+/// rim. Returns the excess resampled at `n` equal steps of s, the total arc
+/// length S (2π for an inextensible cone) and the circle azimuth at each
+/// resampled s.
+pub fn sphere_profile(
+    lift: &[f64],
+    centre: DVec3,
+    rho: f64,
+    r: f64,
+    contact_z: f64,
+    tip: DVec3,
+) -> (Vec<f64>, f64, Vec<f64>) {
     let n = lift.len();
     let mut u = Vec::with_capacity(n);
     let mut excess = Vec::with_capacity(n);
     for (k, &l) in lift.iter().enumerate() {
         let phi = (k as f64 + 0.5) * 2.0 * PI / n as f64;
-        let rim_pt = DVec3::new(centre.x + r * phi.cos(), centre.y + r * phi.sin(), contact_z);
-        let v = rim_pt + DVec3::Z * l - tip;
-        let rho = (rim_pt - tip).truncate().length();
+        let circle_pt = DVec3::new(centre.x + rho * phi.cos(), centre.y + rho * phi.sin(), contact_z);
+        let v = circle_pt + DVec3::Z * l - tip;
+        // The generator that touches the rim along the same horizontal
+        // ray from the tip: its horizontal length to the rim circle.
+        let e = v.truncate().normalize();
+        let q = (tip - centre).truncate();
+        let b = q.dot(e);
+        let rho_rim = -b + (b * b + r * r - q.length_squared()).max(0.0).sqrt();
         u.push(v.normalize());
-        excess.push((v.z / v.truncate().length()).atan() - ((contact_z - tip.z) / rho).atan());
+        excess.push((v.z / v.truncate().length()).atan() - ((contact_z - tip.z) / rho_rim).atan());
     }
     let mut s = vec![0.0; n + 1];
     for k in 0..n {
@@ -601,10 +621,17 @@ pub fn run(o: &DconeOptions) -> Result<(Vec<DconeState>, Lattice, usize), Scenar
         // The sheet's mid-surface touches the top of the rim at height
         // centre.z + tube + h/2.
         let contact_z = centre.z + tube + 0.5 * h;
-        let lift = rim_lift(&sim.x, &triangles, centre, r, contact_z, o.bins);
+        // Measure on the rim circle, or, where a steep fold's generators
+        // no longer reach over the rim (the sheet does not cover every rim
+        // azimuth), on the largest circle of 0.95, 0.9, …, 0.3 R it covers.
+        let (rho, lift) = (0..=14)
+            .map(|k| r * (1.0 - 0.05 * k as f64))
+            .map(|rho| (rho, rim_lift(&sim.x, &triangles, centre, rho, contact_z, o.bins)))
+            .find(|(_, l)| l.iter().all(|v| v.is_finite()))
+            .unwrap_or_else(|| (r, rim_lift(&sim.x, &triangles, centre, r, contact_z, o.bins)));
         let max_lift = lift.iter().copied().fold(0.0, f64::max);
         let tip = DVec3::new(push.x, push.y, contact_z - eps * r);
-        let (excess, arc, azimuths) = sphere_profile(&lift, centre, r, contact_z, tip);
+        let (excess, arc, azimuths) = sphere_profile(&lift, centre, rho, r, contact_z, tip);
         let max_excess = excess.iter().copied().fold(0.0, f64::max);
         // Folds: regions lifted by more than LIFT_FRACTION of the largest
         // excess elevation (and by h/4 at the rim).
@@ -637,6 +664,7 @@ pub fn run(o: &DconeOptions) -> Result<(Vec<DconeState>, Lattice, usize), Scenar
             arc_length: arc,
             width_at_fraction: w_q,
             max_lift,
+            measure_radius: rho / r,
             folds: n,
             fold_azimuth: c,
             stretching: en.stretching,
@@ -689,11 +717,11 @@ pub fn command(o: &DconeOptions, out: Option<&std::path::Path>, overwrite: bool)
     let w_q_th = theory_width_at(LIFT_FRACTION);
     let _ = writeln!(
         t,
-        "2s_c: fold width (arc length on the unit sphere of generators; th(ε): large-deflection theory), fitted with the theory's profile; S: total arc length"
+        "2s_c: fold width (arc length on the unit sphere of generators; th(ε): large-deflection theory), fitted with the theory's profile; S: total arc length; ρ/R: measuring circle (1: the rim)"
     );
     let _ = writeln!(
         t,
-        "{:>6} {:>10} {:>8} {:>9} {:>7} {:>8} {:>6} {:>6} {:>5} {:>5} {:>8} {:>11} {:>7}",
+        "{:>6} {:>10} {:>8} {:>9} {:>7} {:>8} {:>6} {:>6} {:>4} {:>5} {:>5} {:>8} {:>11} {:>7}",
         "ε",
         "F R/κ",
         "2s_c°",
@@ -702,6 +730,7 @@ pub fn command(o: &DconeOptions, out: Option<&std::path::Path>, overwrite: bool)
         "2s_c5%°",
         "S/2π",
         "lift/h",
+        "ρ/R",
         "folds",
         "at°",
         "F/F₀fit",
@@ -713,7 +742,7 @@ pub fn command(o: &DconeOptions, out: Option<&std::path::Path>, overwrite: bool)
         let fit = s.force_scaled / (ln_core * f0(s.eps));
         let _ = writeln!(
             t,
-            "{:>6.3} {:>10.4} {:>8.1} {:>9.1} {:>7.3} {:>8.1} {:>6.4} {:>6.2} {:>5} {:>5.0} {:>8.3} {:>11} {:>7.1}",
+            "{:>6.3} {:>10.4} {:>8.1} {:>9.1} {:>7.3} {:>8.1} {:>6.4} {:>6.2} {:>4.2} {:>5} {:>5.0} {:>8.3} {:>11} {:>7.1}",
             s.eps,
             s.force_scaled,
             s.free_width.to_degrees(),
@@ -722,6 +751,7 @@ pub fn command(o: &DconeOptions, out: Option<&std::path::Path>, overwrite: bool)
             s.width_at_fraction.to_degrees(),
             s.arc_length / (2.0 * PI),
             s.max_lift * o.rp_over_h,
+            s.measure_radius,
             s.folds,
             s.fold_azimuth.to_degrees(),
             fit,
@@ -737,6 +767,7 @@ pub fn command(o: &DconeOptions, out: Option<&std::path::Path>, overwrite: bool)
             s.width_at_fraction,
             s.arc_length,
             s.max_lift,
+            s.measure_radius,
             s.folds as f64,
             s.fold_azimuth,
             s.stretching,
@@ -797,6 +828,7 @@ pub fn command(o: &DconeOptions, out: Option<&std::path::Path>, overwrite: bool)
                 "width_above_5pc_rad",
                 "arc_length_rad",
                 "max_lift_m",
+                "measure_radius_over_r",
                 "folds",
                 "fold_azimuth_rad",
                 "stretching_J",
@@ -873,30 +905,35 @@ mod tests {
                 lift[90]
             );
             assert!(lift[180] > 0.5 * amp * r, "{} vs {amp}", lift[180]);
-            let (ex, arc, az) = sphere_profile(&lift, DVec3::ZERO, r, 0.0, DVec3::new(0.0, 0.0, -eps * r));
-            assert!((arc - 2.0 * PI).abs() < 0.01, "arc length {arc}");
-            let (w, c, fa, res) = fit_fold(&ex, arc);
-            assert!(
-                (w.to_degrees() - width).abs() < 2.0,
-                "fit {}° vs {width}°",
-                w.to_degrees()
-            );
-            assert!((fa - amp).abs() < 0.03 * amp, "{fa} vs {amp}");
-            let c = az[(c / arc * 360.0) as usize];
-            assert!(
-                (c.to_degrees() - 180.0).abs() < 1.5 && res < 0.02,
-                "{} {res}",
-                c.to_degrees()
-            );
-            let (wq, _, n) = lifted_regions(&ex, LIFT_FRACTION * fa);
-            assert_eq!(n, 1);
-            let expect = theory_width_at(LIFT_FRACTION) * width / 139.0;
-            assert!(
-                (wq - expect).abs() < 2f64.to_radians(),
-                "{} vs {}",
-                wq.to_degrees(),
-                expect.to_degrees()
-            );
+            // On the rim and on a smaller circle (a cone: the same fold).
+            for rho in [r, 0.6 * r] {
+                let lift = rim_lift(&x, &mesh.triangles, DVec3::ZERO, rho, 0.0, 360);
+                let (ex, arc, az) = sphere_profile(&lift, DVec3::ZERO, rho, r, 0.0, DVec3::new(0.0, 0.0, -eps * r));
+                assert!((arc - 2.0 * PI).abs() < 0.01, "arc length {arc}");
+                let (w, c, fa, res) = fit_fold(&ex, arc);
+                assert!(
+                    (w.to_degrees() - width).abs() < 2.0,
+                    "fit {}° vs {width}°",
+                    w.to_degrees()
+                );
+                assert!((fa - amp).abs() < 0.03 * amp, "{fa} vs {amp}");
+                let c = az[(c / arc * 360.0) as usize];
+                assert!(
+                    (c.to_degrees() - 180.0).abs() < 1.5 && res < 0.02,
+                    "{} {res}",
+                    c.to_degrees()
+                );
+                let (wq, _, n) = lifted_regions(&ex, LIFT_FRACTION * fa);
+                assert_eq!(n, 1);
+                let expect = theory_width_at(LIFT_FRACTION) * width / 139.0;
+                // (2° on the rim; the inner circle crosses fewer triangles.)
+                assert!(
+                    (wq - expect).abs() < (2.0 * r / rho).to_radians(),
+                    "{} vs {}",
+                    wq.to_degrees(),
+                    expect.to_degrees()
+                );
+            }
         }
         assert!((theory_free_width().to_degrees() - 139.0).abs() < 0.1);
     }
