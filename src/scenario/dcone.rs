@@ -509,6 +509,14 @@ pub fn theory_width_at(q: f64) -> f64 {
 
 /// Run the push.
 pub fn run(o: &DconeOptions) -> Result<(Vec<DconeState>, Lattice, usize), ScenarioError> {
+    run_observed(o, |_, _, _| {})
+}
+
+/// [`run`], calling `observe(ε, positions, triangles)` with each relaxed state.
+pub fn run_observed(
+    o: &DconeOptions,
+    mut observe: impl FnMut(f64, &[DVec3], &[[u32; 3]]),
+) -> Result<(Vec<DconeState>, Lattice, usize), ScenarioError> {
     check(o)?;
     let rp = 1.0;
     let h = rp / o.rp_over_h;
@@ -654,6 +662,7 @@ pub fn run(o: &DconeOptions) -> Result<(Vec<DconeState>, Lattice, usize), Scenar
             q.iterations,
             o.minimizer,
         );
+        observe(eps, &sim.x, &triangles);
         out.push(DconeState {
             eps,
             force,
@@ -701,7 +710,21 @@ pub fn theory_at(branch: &[ce::ConeLarge], eps: f64) -> (f64, f64) {
 pub fn command(o: &DconeOptions, out: Option<&std::path::Path>, overwrite: bool) -> Result<String, ScenarioError> {
     check(o)?;
     let mut sink = Sink::new(out, overwrite)?;
-    let (states, _lat, nodes) = run(o)?;
+    // One snapshot per push depth (ParaView: dcone.pvd, "time" = ε).
+    let mut snaps: Vec<(f64, String, String)> = Vec::new();
+    let (states, _lat, nodes) = run_observed(o, |eps, x, tris| {
+        if out.is_some() {
+            let name = format!("dcone_{:04}.vtu", snaps.len());
+            snaps.push((eps, name, crate::output::vtk::vtu(x, tris, &[])));
+        }
+    })?;
+    for (_, name, text) in &snaps {
+        sink.write(name, text.as_bytes())?;
+    }
+    if out.is_some() {
+        let entries: Vec<(f64, String)> = snaps.iter().map(|(e, n, _)| (*e, n.clone())).collect();
+        sink.write("dcone.pvd", crate::output::vtk::pvd(&entries).as_bytes())?;
+    }
     let w_th = theory_free_width();
     let branch = ce::cone_branch(0.01, 1.2, 119);
     let at = |eps: f64| theory_at(&branch, eps);
