@@ -231,6 +231,38 @@ fn scenario_cli_writes_its_files_and_refuses_bad_input_with_status_2() {
     }
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("ridge.json")).unwrap()).unwrap();
     assert!(json["results"][0]["energy"].as_f64().unwrap() > 0.0);
+    // The d-cone writes one snapshot per push depth and a ParaView series.
+    let out_d = tmp("scenario", "dcone");
+    let o = bin()
+        .args([
+            "scenario",
+            "dcone",
+            "--rp-over-h",
+            "100",
+            "--nodes",
+            "10",
+            "--eps",
+            "0.2,0.25",
+        ])
+        .args(["--tolerance", "1e-2", "-o"])
+        .arg(&out_d)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "dcone.csv",
+        "dcone.json",
+        "dcone.pvd",
+        "dcone_0000.vtu",
+        "dcone_0001.vtu",
+    ] {
+        assert!(out_d.join(f).is_file(), "{f}");
+    }
+    let pvd = std::fs::read_to_string(out_d.join("dcone.pvd")).unwrap();
+    assert!(
+        pvd.contains("dcone_0001.vtu") && pvd.contains("timestep=\"2.5e-1\""),
+        "{pvd}"
+    );
     for (args, needle) in [
         (vec!["scenario", "ridge", "--nodes", "3"], "--nodes"),
         (vec!["scenario", "ridge", "--loading", "fast"], "--loading"),
