@@ -103,6 +103,10 @@ pub struct DconeState {
     /// Radius of the measuring circle over the rim radius: 1, or less
     /// where the sheet does not cover every rim azimuth.
     pub measure_radius: f64,
+    /// 2s_c (rad) fitted the same way on the circles of 0.8 R and 0.6 R
+    /// (NaN where the sheet does not cover them): equal to `free_width`
+    /// for a cone, so their spread measures how conical the sheet is.
+    pub inner_widths: [f64; 2],
     /// Number of regions whose elevation excess is above LIFT_FRACTION of
     /// the largest (and h/4 at the rim): the folds.
     pub folds: usize,
@@ -647,10 +651,19 @@ pub fn run_observed(
         let (w_q, _, n) = lifted_regions(&excess, threshold);
         let w_q = w_q * arc / (2.0 * PI);
         let (w, c_s, amp, resid) = fit_fold(&excess, arc);
+        let inner_widths = [0.8, 0.6].map(|f| {
+            let l = rim_lift(&sim.x, &triangles, centre, f * r, contact_z, o.bins);
+            if l.iter().all(|v| v.is_finite()) {
+                let (ex, s_arc, _) = sphere_profile(&l, centre, f * r, r, contact_z, tip);
+                fit_fold(&ex, s_arc).0
+            } else {
+                f64::NAN
+            }
+        });
         let en = sim.energies;
         let c = azimuths[((c_s / arc * o.bins as f64) as usize).min(o.bins - 1)];
         eprintln!(
-            "d-cone ε = {eps}: F R/κ = {:.4}, E = {:.6e} J, 2s_c = {:.1}° (fit, residual {:.3}), {:.1}° above {:.0} % of the largest excess, lift {:.2} h, {n} lifted region(s), fold at {:.0}°, {} force evaluations ({}) in {seconds:.1} s",
+            "d-cone ε = {eps}: F R/κ = {:.4}, E = {:.6e} J, 2s_c = {:.1}° (fit, residual {:.3}), {:.1}° above {:.0} % of the largest excess, lift {:.2} h, {n} lifted region(s), fold at {:.0}°, 2s_c on 0.8 R / 0.6 R = {:.1}° / {:.1}°, {} force evaluations ({}) in {seconds:.1} s",
             force * r / kappa,
             en.stretching + en.bending,
             w.to_degrees(),
@@ -659,6 +672,8 @@ pub fn run_observed(
             100.0 * LIFT_FRACTION,
             max_lift / h,
             c.to_degrees(),
+            inner_widths[0].to_degrees(),
+            inner_widths[1].to_degrees(),
             q.iterations,
             o.minimizer,
         );
@@ -674,6 +689,7 @@ pub fn run_observed(
             width_at_fraction: w_q,
             max_lift,
             measure_radius: rho / r,
+            inner_widths,
             folds: n,
             fold_azimuth: c,
             stretching: en.stretching,
@@ -791,6 +807,8 @@ pub fn command(o: &DconeOptions, out: Option<&std::path::Path>, overwrite: bool)
             s.arc_length,
             s.max_lift,
             s.measure_radius,
+            s.inner_widths[0],
+            s.inner_widths[1],
             s.folds as f64,
             s.fold_azimuth,
             s.stretching,
@@ -852,6 +870,8 @@ pub fn command(o: &DconeOptions, out: Option<&std::path::Path>, overwrite: bool)
                 "arc_length_rad",
                 "max_lift_m",
                 "measure_radius_over_r",
+                "free_width_at_0.8r_rad",
+                "free_width_at_0.6r_rad",
                 "folds",
                 "fold_azimuth_rad",
                 "stretching_J",
