@@ -16,12 +16,14 @@ use std::io::Read;
 
 pub const MAGIC: &[u8; 8] = b"CRMPCKPT";
 /// Bump when the layout changes; older files are refused with a message.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Checkpoint {
     /// FNV-1a digest of the run's `config.resolved.toml`.
     pub config_digest: u64,
+    /// Identity of the sheet (see [`sheet_digest`]).
+    pub sheet_digest: u64,
     pub step: u64,
     pub time: f64,
     pub work: f64,
@@ -77,6 +79,29 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
     h
+}
+
+/// Identity of a sheet: FNV-1a of its triangles (node indices, little
+/// endian) and, for an imported mesh (`with_positions`), of the bits of its
+/// rest positions too. A generated lattice is identified by its triangles
+/// (its positions follow from the config's numbers, which another config
+/// may round differently).
+pub fn sheet_digest(x0: &[DVec3], triangles: &[[u32; 3]], with_positions: bool) -> u64 {
+    let mut b = Vec::with_capacity(12 * triangles.len() + if with_positions { 24 * x0.len() } else { 0 });
+    b.extend_from_slice(&(x0.len() as u64).to_le_bytes());
+    for t in triangles {
+        for c in t {
+            b.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    if with_positions {
+        for p in x0 {
+            for c in p.to_array() {
+                b.extend_from_slice(&c.to_bits().to_le_bytes());
+            }
+        }
+    }
+    fnv1a(&b)
 }
 
 struct W(Vec<u8>);
@@ -148,6 +173,7 @@ impl Checkpoint {
         w.0.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
         w.str(crate::VERSION);
         w.u64(self.config_digest);
+        w.u64(self.sheet_digest);
         w.u64(self.step);
         w.f64(self.time);
         w.f64(self.work);
@@ -197,6 +223,7 @@ impl Checkpoint {
         }
         let mut read = || -> Option<Checkpoint> {
             let config_digest = r.u64()?;
+            let sheet_digest = r.u64()?;
             let step = r.u64()?;
             let (time, work, dissipated, e0) = (r.f64()?, r.f64()?, r.f64()?, r.f64()?);
             let x = r.vecs()?;
@@ -217,6 +244,7 @@ impl Checkpoint {
             let timeseries = r.str()?;
             Some(Checkpoint {
                 config_digest,
+                sheet_digest,
                 step,
                 time,
                 work,
@@ -260,6 +288,7 @@ mod tests {
     fn sample() -> Checkpoint {
         Checkpoint {
             config_digest: 42,
+            sheet_digest: 0xfeed_beef,
             step: 1234,
             time: 1.5e-3,
             work: 0.25,

@@ -53,6 +53,11 @@ pub struct Config {
     pub output: Output,
     #[serde(default)]
     pub run: RunCfg,
+    /// Folder that relative paths in the config (`sheet.mesh`) are taken
+    /// from: the config file's folder ([`Config::from_file`]); `None`: the
+    /// working directory.
+    #[serde(skip)]
+    pub base_dir: Option<std::path::PathBuf>,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -72,8 +77,15 @@ pub struct Material {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sheet {
-    /// rectangle | square | hexagon | disk
+    /// rectangle | square | hexagon | disk (empty: not given; needed unless `mesh`)
+    #[serde(default, skip_serializing_if = "String::is_empty")]
     pub shape: String,
+    /// An imported triangle mesh (OBJ, STL, VTK, VTU; metres) as the sheet
+    /// instead of a generated lattice, relative to the config file's folder
+    /// (or absolute). Its shape is the rest shape. Excludes `shape`, the
+    /// size keys, `nodes_across`, `lattice_constant`, `orientation` and `fold`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub width: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -442,25 +454,196 @@ pub struct Derived {
     #[serde(skip)]
     pub initial_state: Option<std::sync::Arc<crate::checkpoint::Checkpoint>>,
     pub estimated_memory_bytes: u64,
+    /// sheet.mesh: what was imported (None for a lattice sheet).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<MeshOut>,
+    /// sheet.mesh: the mesh itself (not written to the resolved config).
+    #[serde(skip)]
+    pub sheet_mesh: Option<std::sync::Arc<SheetMesh>>,
     pub warnings: Vec<String>,
+}
+
+/// An imported sheet mesh (`sheet.mesh`): the file's bytes (copied into the
+/// run folder), its rest positions and triangles.
+#[derive(Debug)]
+pub struct SheetMesh {
+    /// The file read (absolute when it could be resolved).
+    pub source: std::path::PathBuf,
+    pub format: crate::mesh::import::Format,
+    pub bytes: Vec<u8>,
+    /// Rest (reference) positions, m.
+    pub x0: Vec<glam::DVec3>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl SheetMesh {
+    /// The file name of the copy in a run folder: `sheet_mesh.<ext>`.
+    pub fn run_file_name(&self) -> &'static str {
+        use crate::mesh::import::Format;
+        match self.format {
+            Format::Obj => "sheet_mesh.obj",
+            Format::Stl => "sheet_mesh.stl",
+            Format::Vtk => "sheet_mesh.vtk",
+            Format::Vtu => "sheet_mesh.vtu",
+        }
+    }
+}
+
+/// What the resolved config records about an imported sheet mesh.
+#[derive(Clone, Debug, Serialize)]
+pub struct MeshOut {
+    /// The file as given (`sheet.mesh`) and as read (absolute).
+    pub file: String,
+    pub source: String,
+    pub format: String,
+    /// FNV-1a digest of the file's bytes (hex).
+    pub file_digest: String,
+    pub min_edge: f64,
+    pub mean_edge: f64,
+    pub max_edge: f64,
+    /// Largest number of edges at a node (for the time step).
+    pub max_degree: usize,
+    pub boundary_loops: usize,
+    pub components: usize,
+    /// Largest rest dihedral angle (rad): 0 for a flat mesh.
+    pub max_rest_angle: f64,
 }
 
 #[derive(Clone, Copy, Debug, Serialize)]
 #[serde(tag = "shape", rename_all = "lowercase")]
 pub enum ShapeOut {
-    Rectangle { width: f64, height: f64 },
-    Hexagon { diagonal: f64 },
-    Disk { diameter: f64 },
+    Rectangle {
+        width: f64,
+        height: f64,
+    },
+    Hexagon {
+        diagonal: f64,
+    },
+    Disk {
+        diameter: f64,
+    },
+    /// An imported mesh (`sheet.mesh`): its bounding-box extents (m).
+    Mesh {
+        width: f64,
+        height: f64,
+        depth: f64,
+    },
 }
 
 impl ShapeOut {
-    pub fn shape(&self) -> Shape {
+    /// The lattice outline; `None` for an imported mesh.
+    pub fn shape(&self) -> Option<Shape> {
         match *self {
-            ShapeOut::Rectangle { width, height } => Shape::Rectangle { width, height },
-            ShapeOut::Hexagon { diagonal } => Shape::Hexagon { diagonal },
-            ShapeOut::Disk { diameter } => Shape::Disk { diameter },
+            ShapeOut::Rectangle { width, height } => Some(Shape::Rectangle { width, height }),
+            ShapeOut::Hexagon { diagonal } => Some(Shape::Hexagon { diagonal }),
+            ShapeOut::Disk { diameter } => Some(Shape::Disk { diameter }),
+            ShapeOut::Mesh { .. } => None,
         }
     }
+
+    /// The x extent (m): of the lattice outline, or the mesh's bounding box.
+    pub fn width(&self) -> f64 {
+        match *self {
+            ShapeOut::Mesh { width, .. } => width,
+            _ => self.shape().map(|s| s.width()).unwrap_or(f64::NAN),
+        }
+    }
+}
+
+/// Keys of `[sheet]` that describe a generated lattice and so exclude `sheet.mesh`.
+fn lattice_keys(s: &Sheet) -> Vec<&'static str> {
+    let mut v = Vec::new();
+    for (k, set) in [
+        ("sheet.shape", !s.shape.is_empty()),
+        ("sheet.width", s.width.is_some()),
+        ("sheet.height", s.height.is_some()),
+        ("sheet.side", s.side.is_some()),
+        ("sheet.diagonal", s.diagonal.is_some()),
+        ("sheet.diameter", s.diameter.is_some()),
+        ("sheet.nodes_across", s.nodes_across.is_some()),
+        ("sheet.lattice_constant", s.lattice_constant.is_some()),
+        ("sheet.orientation", s.orientation != 0.0),
+        ("sheet.fold", s.fold.is_some()),
+    ] {
+        if set {
+            v.push(k);
+        }
+    }
+    v
+}
+
+/// Read and check `sheet.mesh` (`p` as given, relative to `base`): the
+/// importer's checks (manifold, consistent orientation, no duplicate or
+/// degenerate triangles), then a simulable topology.
+fn read_sheet_mesh(p: &str, base: Option<&std::path::Path>) -> Result<(SheetMesh, MeshOut), ConfigError> {
+    let key = "sheet.mesh";
+    let shown = format!("\"{p}\"");
+    if p.trim().is_empty() {
+        return Err(invalid(key, shown, "a path to an OBJ, STL, VTK or VTU triangle mesh"));
+    }
+    let given = std::path::PathBuf::from(p);
+    let path = match base {
+        Some(b) if given.is_relative() => b.join(&given),
+        _ => given,
+    };
+    let Some(format) = crate::mesh::import::Format::from_path(&path) else {
+        return Err(invalid(
+            key,
+            shown,
+            "the file name must end in .obj, .stl, .vtk or .vtu (the format is taken from it)",
+        ));
+    };
+    let bytes = std::fs::read(&path).map_err(|e| {
+        invalid(
+            key,
+            &shown,
+            format!(
+                "cannot read {} (relative paths are from the config file's folder): {e}",
+                path.display()
+            ),
+        )
+    })?;
+    let imp = crate::mesh::import::parse(&bytes, format, &Default::default())
+        .map_err(|e| invalid(key, &shown, format!("{} refused: {e}", path.display())))?;
+    let x0: Vec<glam::DVec3> = imp.mesh.positions.iter().map(|q| glam::DVec3::from_array(*q)).collect();
+    let triangles = imp.mesh.triangles.clone();
+    let topo = crate::topology::Topology::build(x0.len(), &triangles).map_err(|e| {
+        invalid(
+            key,
+            &shown,
+            format!("{} cannot be simulated as a sheet: {e}", path.display()),
+        )
+    })?;
+    let q = imp.mesh.quality();
+    let max_degree = (0..topo.nodes)
+        .map(|i| (topo.nbr_start[i + 1] - topo.nbr_start[i]) as usize)
+        .max()
+        .unwrap_or(0);
+    let max_rest_angle = crate::forces::rest_hinges::RestHinges::new(&topo, &x0, 1.0).max_rest_angle();
+    let source = std::fs::canonicalize(&path).unwrap_or(path);
+    let out = MeshOut {
+        file: p.to_string(),
+        source: source.display().to_string(),
+        format: format.to_string(),
+        file_digest: format!("{:016x}", crate::checkpoint::fnv1a(&bytes)),
+        min_edge: q.min_edge,
+        mean_edge: q.mean_edge,
+        max_edge: q.max_edge,
+        max_degree,
+        boundary_loops: imp.report.boundary_loops,
+        components: imp.report.components,
+        max_rest_angle,
+    };
+    Ok((
+        SheetMesh {
+            source,
+            format,
+            bytes,
+            x0,
+            triangles,
+        },
+        out,
+    ))
 }
 
 /// A validated [`Fold`] with its defaults filled in.
@@ -558,7 +741,12 @@ impl Config {
             path: path.display().to_string(),
             err,
         })?;
-        Config::from_toml(&text)
+        let mut cfg = Config::from_toml(&text)?;
+        cfg.base_dir = Some(match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => std::path::PathBuf::from("."),
+        });
+        Ok(cfg)
     }
 
     /// Validate and compute every derived quantity. Nothing is written.
@@ -590,133 +778,246 @@ impl Config {
                 "the Seung lattice model has Poisson ratio exactly 1/3; remove the key or set 0.3333333333",
             ));
         }
-        // Sheet outline.
+        // Sheet: a generated lattice, or an imported mesh (sheet.mesh).
         let s = &self.sheet;
-        let given: Vec<(&str, Option<f64>)> = vec![
-            ("width", s.width),
-            ("height", s.height),
-            ("side", s.side),
-            ("diagonal", s.diagonal),
-            ("diameter", s.diameter),
-        ];
-        let (needs, shape): (&[&str], Option<ShapeOut>) = match s.shape.as_str() {
-            "rectangle" => (&["width", "height"], None),
-            "square" => (&["side"], None),
-            "hexagon" => (&["diagonal"], None),
-            "disk" => (&["diameter"], None),
-            other => {
+        let mut sheet_mesh = None;
+        let mut mesh_out = None;
+        let (shape, a, width, nodes, ntri, nedges, nhinges, area, enclosing_r, exact_count) = if let Some(mp) = &s.mesh
+        {
+            if let Some(k) = lattice_keys(s).first() {
+                return Err(invalid(
+                    k,
+                    format!("set with sheet.mesh = \"{mp}\""),
+                    "an imported mesh is the whole sheet: with sheet.mesh only sheet.perturbation, sheet.seed and \
+                     sheet.initial_state are allowed (remove the lattice keys shape, its sizes, nodes_across, \
+                     lattice_constant, orientation and fold)",
+                ));
+            }
+            let (m, out) = read_sheet_mesh(mp, self.base_dir.as_deref())?;
+            let topo = crate::topology::Topology::build(m.x0.len(), &m.triangles).expect("checked");
+            let (lo, hi) = m.x0.iter().fold(
+                (glam::DVec3::splat(f64::INFINITY), glam::DVec3::splat(f64::NEG_INFINITY)),
+                |(l, u), p| (l.min(*p), u.max(*p)),
+            );
+            let ext = hi - lo;
+            let centroid = m.x0.iter().copied().sum::<glam::DVec3>() / m.x0.len() as f64;
+            let r = m.x0.iter().map(|p| (*p - centroid).length()).fold(0.0, f64::max);
+            let area = crate::mesh::Mesh {
+                positions: m.x0.iter().map(|p| p.to_array()).collect(),
+                triangles: m.triangles.clone(),
+            }
+            .area();
+            let counts = (m.x0.len(), m.triangles.len(), topo.edges.len(), topo.hinges.len());
+            let a = out.mean_edge;
+            sheet_mesh = Some(std::sync::Arc::new(m));
+            mesh_out = Some(out);
+            (
+                ShapeOut::Mesh {
+                    width: ext.x,
+                    height: ext.y,
+                    depth: ext.z,
+                },
+                a,
+                ext.x.max(ext.y).max(ext.z),
+                counts.0,
+                counts.1,
+                counts.2,
+                counts.3,
+                area,
+                r,
+                true,
+            )
+        } else {
+            if s.shape.is_empty() {
                 return Err(invalid(
                     "sheet.shape",
-                    format!("\"{other}\""),
-                    "one of \"rectangle\", \"square\", \"hexagon\", \"disk\"",
-                ));
-            }
-        };
-        for (k, v) in &given {
-            let key = format!("sheet.{k}");
-            if needs.contains(k) {
-                match v {
-                    None => {
-                        return Err(invalid(
-                            &key,
-                            "(missing)",
-                            format!("shape \"{}\" needs sheet.{}", s.shape, needs.join(" and sheet.")),
-                        ));
-                    }
-                    Some(x) => {
-                        positive(&key, *x)?;
-                    }
-                }
-            } else if let Some(x) = v {
-                return Err(invalid(
-                    &key,
-                    x,
-                    format!(
-                        "not used by shape \"{}\", which takes sheet.{}",
-                        s.shape,
-                        needs.join(" and sheet.")
-                    ),
-                ));
-            }
-        }
-        let shape = shape.unwrap_or(match s.shape.as_str() {
-            "rectangle" => ShapeOut::Rectangle {
-                width: s.width.unwrap(),
-                height: s.height.unwrap(),
-            },
-            "square" => ShapeOut::Rectangle {
-                width: s.side.unwrap(),
-                height: s.side.unwrap(),
-            },
-            "hexagon" => ShapeOut::Hexagon {
-                diagonal: s.diagonal.unwrap(),
-            },
-            _ => ShapeOut::Disk {
-                diameter: s.diameter.unwrap(),
-            },
-        });
-        let width = shape.shape().width();
-        let a = match (s.nodes_across, s.lattice_constant) {
-            (Some(_), Some(_)) => {
-                return Err(invalid(
-                    "sheet.lattice_constant",
-                    s.lattice_constant.unwrap(),
-                    "give either sheet.nodes_across or sheet.lattice_constant, not both",
-                ));
-            }
-            (None, None) => {
-                return Err(invalid(
-                    "sheet.nodes_across",
                     "(missing)",
-                    "give sheet.nodes_across (≥ 3) or sheet.lattice_constant (m)",
+                    "give sheet.shape (\"rectangle\", \"square\", \"hexagon\", \"disk\") with its size, or sheet.mesh (an imported triangle mesh)",
                 ));
             }
-            (Some(n), None) => {
-                if n < 3 {
+            let given: Vec<(&str, Option<f64>)> = vec![
+                ("width", s.width),
+                ("height", s.height),
+                ("side", s.side),
+                ("diagonal", s.diagonal),
+                ("diameter", s.diameter),
+            ];
+            let (needs, shape): (&[&str], Option<ShapeOut>) = match s.shape.as_str() {
+                "rectangle" => (&["width", "height"], None),
+                "square" => (&["side"], None),
+                "hexagon" => (&["diagonal"], None),
+                "disk" => (&["diameter"], None),
+                other => {
                     return Err(invalid(
-                        "sheet.nodes_across",
-                        n,
-                        "must be at least 3 nodes across the sheet",
+                        "sheet.shape",
+                        format!("\"{other}\""),
+                        "one of \"rectangle\", \"square\", \"hexagon\", \"disk\"",
                     ));
                 }
-                if n > 100_000 {
+            };
+            for (k, v) in &given {
+                let key = format!("sheet.{k}");
+                if needs.contains(k) {
+                    match v {
+                        None => {
+                            return Err(invalid(
+                                &key,
+                                "(missing)",
+                                format!("shape \"{}\" needs sheet.{}", s.shape, needs.join(" and sheet.")),
+                            ));
+                        }
+                        Some(x) => {
+                            positive(&key, *x)?;
+                        }
+                    }
+                } else if let Some(x) = v {
                     return Err(invalid(
-                        "sheet.nodes_across",
-                        n,
-                        "at most 100000 (that is already ~10¹⁰ nodes)",
-                    ));
-                }
-                width / (n - 1) as f64
-            }
-            (None, Some(a)) => {
-                let a = positive("sheet.lattice_constant", a)?;
-                if width / a < 2.0 {
-                    return Err(invalid(
-                        "sheet.lattice_constant",
-                        a,
+                        &key,
+                        x,
                         format!(
-                            "must give at least 3 nodes across the sheet: at most {:.4e} m",
-                            width / 2.0
+                            "not used by shape \"{}\", which takes sheet.{}",
+                            s.shape,
+                            needs.join(" and sheet.")
                         ),
                     ));
                 }
-                if width / a > 1e5 {
+            }
+            let shape = shape.unwrap_or(match s.shape.as_str() {
+                "rectangle" => ShapeOut::Rectangle {
+                    width: s.width.unwrap(),
+                    height: s.height.unwrap(),
+                },
+                "square" => ShapeOut::Rectangle {
+                    width: s.side.unwrap(),
+                    height: s.side.unwrap(),
+                },
+                "hexagon" => ShapeOut::Hexagon {
+                    diagonal: s.diagonal.unwrap(),
+                },
+                _ => ShapeOut::Disk {
+                    diameter: s.diameter.unwrap(),
+                },
+            });
+            let width = shape.width();
+            let a = match (s.nodes_across, s.lattice_constant) {
+                (Some(_), Some(_)) => {
                     return Err(invalid(
                         "sheet.lattice_constant",
-                        a,
-                        "too small: more than 100000 nodes across",
+                        s.lattice_constant.unwrap(),
+                        "give either sheet.nodes_across or sheet.lattice_constant, not both",
                     ));
                 }
-                a
+                (None, None) => {
+                    return Err(invalid(
+                        "sheet.nodes_across",
+                        "(missing)",
+                        "give sheet.nodes_across (≥ 3) or sheet.lattice_constant (m)",
+                    ));
+                }
+                (Some(n), None) => {
+                    if n < 3 {
+                        return Err(invalid(
+                            "sheet.nodes_across",
+                            n,
+                            "must be at least 3 nodes across the sheet",
+                        ));
+                    }
+                    if n > 100_000 {
+                        return Err(invalid(
+                            "sheet.nodes_across",
+                            n,
+                            "at most 100000 (that is already ~10¹⁰ nodes)",
+                        ));
+                    }
+                    width / (n - 1) as f64
+                }
+                (None, Some(a)) => {
+                    let a = positive("sheet.lattice_constant", a)?;
+                    if width / a < 2.0 {
+                        return Err(invalid(
+                            "sheet.lattice_constant",
+                            a,
+                            format!(
+                                "must give at least 3 nodes across the sheet: at most {:.4e} m",
+                                width / 2.0
+                            ),
+                        ));
+                    }
+                    if width / a > 1e5 {
+                        return Err(invalid(
+                            "sheet.lattice_constant",
+                            a,
+                            "too small: more than 100000 nodes across",
+                        ));
+                    }
+                    a
+                }
+            };
+            if !s.orientation.is_finite() {
+                return Err(invalid(
+                    "sheet.orientation",
+                    s.orientation,
+                    "must be a finite angle in degrees",
+                ));
             }
+            // Node count without building the mesh: area over area per node.
+            let est_nodes = (shape.shape().unwrap().area() / (3f64.sqrt() / 2.0 * a * a)).ceil();
+            if est_nodes > 2e8 {
+                return Err(invalid(
+                    "sheet.nodes_across",
+                    format!("{est_nodes:.3e} nodes"),
+                    "at most 2·10⁸ nodes",
+                ));
+            }
+            // Build the mesh to count exactly, unless it is very large (then
+            // estimate from the area: N ≈ A / (√3a²/2), 2N triangles, 3N edges).
+            let (nodes, ntri, nedges, nhinges, area, enclosing_r) = if est_nodes <= 4e6 {
+                let mesh = crate::lattice::generate(shape.shape().unwrap(), a, s.orientation.to_radians());
+                if mesh.triangles.is_empty() {
+                    return Err(invalid(
+                        "sheet.nodes_across",
+                        "",
+                        "the sheet has no triangles at this resolution",
+                    ));
+                }
+                let topo = crate::topology::Topology::build(mesh.node_count(), &mesh.triangles)
+                    .map_err(|e| invalid("sheet", "", e.to_string()))?;
+                let r = mesh.reference.iter().map(|p| p.length()).fold(0.0, f64::max);
+                (
+                    mesh.node_count(),
+                    mesh.triangles.len(),
+                    topo.edges.len(),
+                    topo.hinges.len(),
+                    mesh.area(),
+                    r,
+                )
+            } else {
+                warnings.push(format!(
+                    "{est_nodes:.3e} nodes: node, edge and triangle counts are estimates"
+                ));
+                let n = est_nodes as usize;
+                let r = match shape {
+                    ShapeOut::Rectangle { width, height } => 0.5 * width.hypot(height),
+                    ShapeOut::Hexagon { diagonal } => 0.5 * diagonal,
+                    ShapeOut::Disk { diameter } => 0.5 * diameter,
+                    ShapeOut::Mesh { .. } => unreachable!("a lattice outline"),
+                };
+                (n, 2 * n, 3 * n, 3 * n, shape.shape().unwrap().area(), r)
+            };
+            let exact_count = est_nodes <= 4e6;
+            (
+                shape,
+                a,
+                width,
+                nodes,
+                ntri,
+                nedges,
+                nhinges,
+                area,
+                enclosing_r,
+                exact_count,
+            )
         };
-        if !s.orientation.is_finite() {
-            return Err(invalid(
-                "sheet.orientation",
-                s.orientation,
-                "must be a finite angle in degrees",
-            ));
-        }
         let perturbation = match s.perturbation {
             None => 0.01 * a,
             Some(p) if p.is_finite() && p >= 0.0 && p <= width => p,
@@ -732,50 +1033,6 @@ impl Config {
             None => None,
             Some(f) => Some(validate_fold(f, h)?),
         };
-        // Node count without building the mesh: area over area per node.
-        let est_nodes = (shape.shape().area() / (3f64.sqrt() / 2.0 * a * a)).ceil();
-        if est_nodes > 2e8 {
-            return Err(invalid(
-                "sheet.nodes_across",
-                format!("{est_nodes:.3e} nodes"),
-                "at most 2·10⁸ nodes",
-            ));
-        }
-        // Build the mesh to count exactly, unless it is very large (then
-        // estimate from the area: N ≈ A / (√3a²/2), 2N triangles, 3N edges).
-        let (nodes, ntri, nedges, nhinges, area, enclosing_r) = if est_nodes <= 4e6 {
-            let mesh = crate::lattice::generate(shape.shape(), a, s.orientation.to_radians());
-            if mesh.triangles.is_empty() {
-                return Err(invalid(
-                    "sheet.nodes_across",
-                    "",
-                    "the sheet has no triangles at this resolution",
-                ));
-            }
-            let topo = crate::topology::Topology::build(mesh.node_count(), &mesh.triangles)
-                .map_err(|e| invalid("sheet", "", e.to_string()))?;
-            let r = mesh.reference.iter().map(|p| p.length()).fold(0.0, f64::max);
-            (
-                mesh.node_count(),
-                mesh.triangles.len(),
-                topo.edges.len(),
-                topo.hinges.len(),
-                mesh.area(),
-                r,
-            )
-        } else {
-            warnings.push(format!(
-                "{est_nodes:.3e} nodes: node, edge and triangle counts are estimates"
-            ));
-            let n = est_nodes as usize;
-            let r = match shape {
-                ShapeOut::Rectangle { width, height } => 0.5 * width.hypot(height),
-                ShapeOut::Hexagon { diagonal } => 0.5 * diagonal,
-                ShapeOut::Disk { diameter } => 0.5 * diameter,
-            };
-            (n, 2 * n, 3 * n, 3 * n, shape.shape().area(), r)
-        };
-        let exact_count = est_nodes <= 4e6;
         // Initial state (sheet.initial_state): read and checked against this
         // sheet now, so that a bad path or another sheet's state is refused
         // before anything is written.
@@ -920,7 +1177,22 @@ impl Config {
                     }
                     c_friction = mu;
                 }
-                if a < 0.6 * h {
+                if let Some(m) = &mesh_out
+                    && m.min_edge < h
+                {
+                    return Err(invalid(
+                        "sheet.mesh",
+                        format!("\"{}\"", m.file),
+                        format!(
+                            "the shortest edge of the mesh, {:.4e} m, is below the thickness h = {h:.4e} m: with \
+                             triangle contacts every edge must be at least h (a finer mesh's own neighbouring \
+                             triangles lie within h and would repel); coarsen the mesh or use contacts.kind = \
+                             \"spheres\" or \"none\"",
+                            m.min_edge
+                        ),
+                    ));
+                }
+                if mesh_out.is_none() && a < 0.6 * h {
                     return Err(invalid(
                         "sheet.lattice_constant",
                         format!("{a:.4e} m (a/h = {:.3})", a / h),
@@ -1071,17 +1343,34 @@ impl Config {
         // Beams: the kernel's Gershgorin bound on an interior node (a small
         // hexagonal patch has the same interior rows as any sheet).
         let mut beam_rate = 0.0;
+        // An imported mesh: the beams' bound on the mesh itself (every node),
+        // the Seung bound with its largest node degree and shortest edge.
         let (omega, inertia, kappa) = if let Some(name) = &section_name {
             let sec = crate::forces::beam::section_by_name(name, a, h).unwrap();
             let p = crate::forces::beam::params(a, h, y, poisson, sec, yield_stress, mass);
-            let patch = crate::beam::lattice::hexagon(3, a);
-            let x: Vec<glam::DVec3> = patch.x.iter().map(|p| glam::DVec3::from_array(*p)).collect();
-            let mut term = crate::forces::beam::BeamTerm::new(&x, &[], &patch.edges, p);
+            let mut term = match &sheet_mesh {
+                Some(m) => {
+                    let topo = crate::topology::Topology::build(m.x0.len(), &m.triangles).expect("checked");
+                    crate::forces::beam::BeamTerm::new(&m.x0, &topo.triangles, &topo.edges, p)
+                }
+                None => {
+                    let patch = crate::beam::lattice::hexagon(3, a);
+                    let x: Vec<glam::DVec3> = patch.x.iter().map(|p| glam::DVec3::from_array(*p)).collect();
+                    crate::forces::beam::BeamTerm::new(&x, &[], &patch.edges, p)
+                }
+            };
             term.set_damping_ratio(beam_zeta);
             beam_rate = term.max_damping_rate();
             let wb = 2.0 / term.stable_time_step();
             let kappa_b = sec.lattice_bending_modulus(a, y, poisson);
             ((wb * wb + (kc_node + kw) / mass).sqrt(), term.inertia, kappa_b)
+        } else if let Some(m) = &mesh_out {
+            let deg = m.max_degree.max(6) as f64 / 6.0;
+            (
+                ((6.0 * k * deg + 64.0 * kh * deg / (m.min_edge * m.min_edge) + kc_node + kw) / mass).sqrt(),
+                0.0,
+                kappa,
+            )
         } else {
             (
                 ((6.0 * k + 64.0 * kh / (a * a) + kc_node + kw) / mass).sqrt(),
@@ -1301,6 +1590,8 @@ impl Config {
             start_radius,
             initial_state,
             estimated_memory_bytes,
+            mesh: mesh_out,
+            sheet_mesh,
             warnings,
         })
     }

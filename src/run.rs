@@ -86,7 +86,12 @@ pub struct Summary {
 /// The config as run: every default filled in, plus the derived values.
 pub fn resolved_toml(cfg: &Config, d: &Derived) -> String {
     let mut c = cfg.clone();
-    c.sheet.lattice_constant = Some(d.lattice_constant);
+    if let Some(m) = &d.sheet_mesh {
+        // The copy in the run folder, next to this file.
+        c.sheet.mesh = Some(m.run_file_name().into());
+    } else {
+        c.sheet.lattice_constant = Some(d.lattice_constant);
+    }
     c.sheet.nodes_across = None;
     c.sheet.perturbation = Some(d.perturbation);
     if d.initial_state_path.is_some() {
@@ -150,6 +155,13 @@ struct Observer {
     e0: f64,
     snapshots: bool,
     config_digest: u64,
+    sheet_digest: u64,
+}
+
+/// The identity of the sheet of `sim` stored in checkpoints (see
+/// [`crate::checkpoint::sheet_digest`]).
+fn sheet_digest(sim: &Simulation, d: &Derived) -> u64 {
+    crate::checkpoint::sheet_digest(&sim.x0, &sim.topo.triangles, d.sheet_mesh.is_some())
 }
 
 impl Observer {
@@ -214,6 +226,7 @@ impl Observer {
         let (contact_x_build, contact_rebuilds) = s.contact.as_ref().map(|c| c.save_state()).unwrap_or_default();
         let ck = crate::checkpoint::Checkpoint {
             config_digest: self.config_digest,
+            sheet_digest: self.sheet_digest,
             step: s.step,
             time: s.time,
             work: s.work,
@@ -397,6 +410,11 @@ pub fn run(cfg: &Config, d: &Derived, dir: &Path, opts: &RunOptions) -> Result<S
         check_initial_state(&probe, d, ck)?;
     }
     prepare_dir(dir, opts.overwrite)?;
+    if let Some(m) = &d.sheet_mesh {
+        // The run folder is self-contained: the mesh as read, byte for byte.
+        let p = dir.join(m.run_file_name());
+        output::write_atomic(&p, &m.bytes).map_err(io(&p))?;
+    }
     let resolved = resolved_toml(cfg, d);
     let p = dir.join("config.resolved.toml");
     output::write_atomic(&p, resolved.as_bytes()).map_err(io(&p))?;
@@ -414,6 +432,7 @@ pub fn run(cfg: &Config, d: &Derived, dir: &Path, opts: &RunOptions) -> Result<S
         e0: sim.total_energy(),
         snapshots: cfg.output.snapshots,
         config_digest: digest(&resolved),
+        sheet_digest: sheet_digest(&sim, d),
     };
     obs.row(&sim)?;
     obs.snapshot(&sim)?;
@@ -431,6 +450,21 @@ fn check_initial_state(sim: &Simulation, d: &Derived, ck: &crate::checkpoint::Ch
         return Err(RunError::InitialState(format!(
             "{path} has {} nodes, the sheet of this config {n}",
             ck.x.len()
+        )));
+    }
+    if ck.sheet_digest != sheet_digest(sim, d) {
+        return Err(RunError::InitialState(format!(
+            "{path} is the state of another sheet (its triangles{} differ from this config's {})",
+            if d.sheet_mesh.is_some() {
+                " or rest positions"
+            } else {
+                ""
+            },
+            if d.sheet_mesh.is_some() {
+                "sheet.mesh"
+            } else {
+                "lattice"
+            }
         )));
     }
     for e in &sim.topo.edges {
@@ -504,8 +538,10 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary, RunError> {
     let p = dir.join("config.resolved.toml");
     let resolved = std::fs::read_to_string(&p)
         .map_err(|e| RunError::Resume(format!("{} is not a crumple run folder: {e}", dir.display())))?;
-    let cfg =
+    let mut cfg =
         Config::from_toml(config_part(&resolved)).map_err(|e| RunError::Resume(format!("{}: {e}", p.display())))?;
+    // sheet.mesh is the copy in the run folder.
+    cfg.base_dir = Some(dir.to_path_buf());
     let d = cfg
         .derive()
         .map_err(|e| RunError::Resume(format!("{}: {e}", p.display())))?;
@@ -534,6 +570,16 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary, RunError> {
             "checkpoint has {} nodes, the config {}",
             ck.x.len(),
             sim.nodes()
+        )));
+    }
+    if ck.sheet_digest != sheet_digest(&sim, &d) {
+        return Err(RunError::Resume(format!(
+            "the sheet built from {} is not the checkpoint's{}",
+            p.display(),
+            match &d.sheet_mesh {
+                Some(m) => format!(" ({} was changed after the checkpoint was written)", m.source.display()),
+                None => String::new(),
+            }
         )));
     }
     sim.x.clone_from(&ck.x);
@@ -585,6 +631,7 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary, RunError> {
         e0: ck.e0,
         snapshots: cfg.output.snapshots,
         config_digest: ck.config_digest,
+        sheet_digest: ck.sheet_digest,
     };
     obs.flush()?;
     if !opts.quiet {
@@ -821,8 +868,34 @@ pub fn check_report(cfg: &Config, d: &Derived) -> String {
     let mut s = String::new();
     let mut line = |k: &str, v: String| s.push_str(&format!("{k:<34} {v}\n"));
     line("sheet", format!("{:?}", d.shape));
+    if let Some(m) = &d.mesh {
+        line("mesh", format!("{} ({}, {})", m.file, m.format, m.source));
+        line(
+            "mesh edges min / mean / max",
+            format!(
+                "{:.4e} / {:.4e} / {:.4e} m ({:.3} / {:.3} / {:.3} h)",
+                m.min_edge,
+                m.mean_edge,
+                m.max_edge,
+                m.min_edge / h,
+                m.mean_edge / h,
+                m.max_edge / h
+            ),
+        );
+        line(
+            "mesh rest shape",
+            format!(
+                "largest rest dihedral angle {:.4} rad, {} boundary loop(s), {} component(s), node degree ≤ {}",
+                m.max_rest_angle, m.boundary_loops, m.components, m.max_degree
+            ),
+        );
+    }
     line(
-        "lattice constant a",
+        if d.mesh.is_some() {
+            "lattice constant a (mean edge)"
+        } else {
+            "lattice constant a"
+        },
         format!("{:.6e} m ({:.3} h)", d.lattice_constant, d.lattice_constant / h),
     );
     line(

@@ -7,7 +7,9 @@ use crate::contact::spheres::NodeSpheres;
 use crate::contact::triangles::{TriangleContacts, TriangleParams};
 use crate::forces::ForceTerm;
 use crate::forces::beam::BeamTerm;
+use crate::forces::rest_hinges::RestHinges;
 use crate::forces::seung::SeungSheet;
+use crate::forces::springs::Springs;
 use crate::lattice;
 use crate::sim::Simulation;
 use crate::topology::Topology;
@@ -46,15 +48,51 @@ pub fn fold(x: &mut [DVec3], f: &crate::config::FoldOut) {
 }
 
 /// The sheet, its initial (perturbed) positions and the simulation.
+/// Perturb an imported sheet along its rest normals: node i moves by
+/// `amp × u(seed, i)` (the same keyed numbers as the lattice's heights)
+/// along its area-weighted vertex normal of `x0` (orientation from the
+/// triangles' corner order); on a flat mesh in the xy plane with +z normals
+/// this is the lattice's height perturbation.
+pub fn perturb_normals(x: &mut [DVec3], x0: &[DVec3], triangles: &[[u32; 3]], amp: f64, seed: u64) {
+    let mut n = vec![DVec3::ZERO; x0.len()];
+    for t in triangles {
+        let [i, j, k] = t.map(|c| c as usize);
+        let a = (x0[j] - x0[i]).cross(x0[k] - x0[i]);
+        n[i] += a;
+        n[j] += a;
+        n[k] += a;
+    }
+    for (i, p) in x.iter_mut().enumerate() {
+        let m = n[i].normalize_or_zero();
+        let m = if m == DVec3::ZERO { DVec3::Z } else { m };
+        *p += m * (amp * lattice::keyed_uniform(seed, 1, i as u64));
+    }
+}
+
+/// The sheet's rest shape and triangles: the imported mesh, or the lattice.
+pub fn sheet(cfg: &Config, d: &Derived) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    match (&d.sheet_mesh, d.shape.shape()) {
+        (Some(m), _) => (m.x0.clone(), m.triangles.clone()),
+        (None, Some(shape)) => {
+            let mesh = lattice::generate(shape, d.lattice_constant, cfg.sheet.orientation.to_radians());
+            (mesh.reference, mesh.triangles)
+        }
+        (None, None) => panic!("a mesh sheet without its mesh (derive it from the config)"),
+    }
+}
+
 pub fn build(cfg: &Config, d: &Derived) -> Simulation {
-    let mesh = lattice::generate(d.shape.shape(), d.lattice_constant, cfg.sheet.orientation.to_radians());
-    let topo = Topology::build(mesh.node_count(), &mesh.triangles).expect("validated mesh");
-    let x0 = mesh.reference.clone();
+    let (x0, triangles) = sheet(cfg, d);
+    let topo = Topology::build(x0.len(), &triangles).expect("validated mesh");
     let mut x = x0.clone();
     if let Some(f) = &d.fold {
         fold(&mut x, f);
     }
-    lattice::perturb_heights(&mut x, d.perturbation, cfg.sheet.seed);
+    if d.sheet_mesh.is_some() {
+        perturb_normals(&mut x, &x0, &topo.triangles, d.perturbation, cfg.sheet.seed);
+    } else {
+        lattice::perturb_heights(&mut x, d.perturbation, cfg.sheet.seed);
+    }
     let beam = d.beam_section.as_ref().map(|name| {
         let a = d.lattice_constant;
         let h = cfg.material.thickness;
@@ -79,6 +117,20 @@ pub fn build(cfg: &Config, d: &Derived) -> Simulation {
     });
     let elastic: Vec<Box<dyn ForceTerm>> = if beam.is_some() {
         Vec::new()
+    } else if d.sheet_mesh.is_some() {
+        // The imported shape is the rest shape: rest lengths, and rest
+        // dihedral angles unless the mesh is flat (then the fused kernel).
+        let hinges = RestHinges::new(&topo, &x0, d.hinge_constant);
+        if hinges.max_rest_angle() < 1e-12 {
+            vec![Box::new(SeungSheet::new(
+                &topo,
+                &x0,
+                d.spring_constant,
+                d.hinge_constant,
+            ))]
+        } else {
+            vec![Box::new(Springs::new(&topo, &x0, d.spring_constant)), Box::new(hinges)]
+        }
     } else {
         vec![Box::new(SeungSheet::new(
             &topo,
@@ -151,7 +203,7 @@ mod tests {
         let f = d.fold.unwrap();
         let h = cfg.material.thickness;
         assert_eq!((f.at, f.separation, f.loop_radius), (0.5, h, 2.0 * h));
-        let mesh = lattice::generate(d.shape.shape(), d.lattice_constant, 0.0);
+        let mesh = lattice::generate(d.shape.shape().unwrap(), d.lattice_constant, 0.0);
         let mut x = mesh.reference.clone();
         fold(&mut x, &f);
         let (lo, hi) = mesh

@@ -101,10 +101,37 @@ impl Strain {
 /// triangle with reference corners `reference` (only `x, y` used) and
 /// current corners `current`. `None` if the reference triangle is
 /// degenerate.
+///
+/// A reference triangle that is not level (its corners at different `z`,
+/// e.g. on a curved imported mesh) is measured in its own tangent frame:
+/// `e1` = the global `x` projected onto its plane (`y` where `x` is nearly
+/// normal to it), `e2 = n × e1`, so that a level triangle facing `+z` has
+/// exactly `(x, y)`; level triangles use `x, y` directly as before.
 pub fn deformation_gradient(reference: [[f64; 3]; 3], current: [[f64; 3]; 3]) -> Option<[[f64; 2]; 3]> {
     // D_ref = [X1 − X0, X2 − X0] (2×2), D_cur = [x1 − x0, x2 − x0] (3×2)
-    let (a, c) = (reference[1][0] - reference[0][0], reference[1][1] - reference[0][1]);
-    let (b, d) = (reference[2][0] - reference[0][0], reference[2][1] - reference[0][1]);
+    let level = reference[0][2] == reference[1][2] && reference[1][2] == reference[2][2];
+    let (u, w) = (sub(reference[1], reference[0]), sub(reference[2], reference[0]));
+    let ((a, c), (b, d)) = if level {
+        ((u[0], u[1]), (w[0], w[1]))
+    } else {
+        let n = cross(u, w);
+        let nn = norm(n);
+        if nn == 0.0 || !nn.is_finite() {
+            return None;
+        }
+        let n = [n[0] / nn, n[1] / nn, n[2] / nn];
+        let axis = if n[0].abs() < 0.9 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        let t = dot(axis, n);
+        let e1 = [axis[0] - t * n[0], axis[1] - t * n[1], axis[2] - t * n[2]];
+        let l1 = norm(e1);
+        let e1 = [e1[0] / l1, e1[1] / l1, e1[2] / l1];
+        let e2 = cross(n, e1);
+        ((dot(u, e1), dot(u, e2)), (dot(w, e1), dot(w, e2)))
+    };
     // D_ref = [[a, b], [c, d]]
     let det = a * d - b * c;
     if det == 0.0 || !det.is_finite() {
@@ -252,6 +279,41 @@ mod tests {
 
     fn exact(f: [[f64; 2]; 3]) -> Strain {
         green_lagrange(&f)
+    }
+
+    #[test]
+    fn a_tilted_reference_is_measured_in_its_own_plane() {
+        // The reference turned 30° about x (not level): a stretch along x and
+        // along the tilted in-plane direction gives the same strain as flat,
+        // and the unstretched sheet none.
+        let l = TriangularLattice::new(6, 5, 1.0);
+        let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+        let tilt = |p: [f64; 3]| [p[0], c * p[1], s * p[1]];
+        let reference: Vec<[f64; 3]> = l.reference.iter().map(|p| tilt(*p)).collect();
+        let (lx, ly) = (1.1, 0.95);
+        let pos: Vec<[f64; 3]> = l.reference.iter().map(|p| tilt([lx * p[0], ly * p[1], 0.0])).collect();
+        let want = Strain {
+            xx: 0.5 * (lx * lx - 1.0),
+            xy: 0.0,
+            yy: 0.5 * (ly * ly - 1.0),
+        };
+        for st in triangle_strains(&pos, &reference, &l.triangles) {
+            assert!(close(st, want, 1e-13), "{st:?}");
+        }
+        for st in triangle_strains(&reference, &reference, &l.triangles) {
+            assert!(
+                close(
+                    st,
+                    Strain {
+                        xx: 0.0,
+                        xy: 0.0,
+                        yy: 0.0
+                    },
+                    1e-14
+                ),
+                "{st:?}"
+            );
+        }
     }
 
     #[test]

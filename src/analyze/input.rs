@@ -94,7 +94,9 @@ impl RunFolder {
                 dir.display()
             ))
         })?;
-        let cfg = Config::from_toml(config_part(&text)).map_err(|e| input(format!("{}: {e}", cp.display())))?;
+        let mut cfg = Config::from_toml(config_part(&text)).map_err(|e| input(format!("{}: {e}", cp.display())))?;
+        // sheet.mesh is the copy in the run folder.
+        cfg.base_dir = Some(dir.to_path_buf());
         let derived = cfg.derive().map_err(|e| input(format!("{}: {e}", cp.display())))?;
         let tp = dir.join("timeseries.csv");
         let timeseries = if tp.is_file() {
@@ -127,9 +129,20 @@ impl RunFolder {
     }
 
     /// Linear size L of the sheet (m): the side of a square, the width of
-    /// a rectangle, the diagonal of a hexagon, the diameter of a disk.
+    /// a rectangle, the diagonal of a hexagon, the diameter of a disk; for
+    /// an imported mesh the x extent of its rest shape's bounding box.
     pub fn sheet_size(&self) -> f64 {
-        self.derived.shape.shape().width()
+        self.derived.shape.width()
+    }
+
+    /// The lattice rows' angle (degrees) for the run lengths along rows;
+    /// NaN for an imported mesh (`sheet.mesh`), which has no lattice rows.
+    pub fn row_orientation(&self) -> f64 {
+        if self.derived.mesh.is_some() {
+            f64::NAN
+        } else {
+            self.cfg.sheet.orientation
+        }
     }
 
     /// Initial shell radius R0 (m).

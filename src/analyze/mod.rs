@@ -332,12 +332,16 @@ pub fn summary_text(o: &Outcome) -> String {
             f(&fa["gamma"]["b_se"])
         );
         let c = &sn["characteristic_facet_size"];
-        let _ = writeln!(
-            s,
-            "characteristic facet size (rows) {} m = {} L",
-            g(&c["rows"]),
-            f(&c["rows_over_L"])
-        );
+        if j["sheet"]["mesh"].is_string() {
+            let _ = writeln!(s, "characteristic facet size (rows): not measured on a mesh sheet");
+        } else {
+            let _ = writeln!(
+                s,
+                "characteristic facet size (rows) {} m = {} L",
+                g(&c["rows"]),
+                f(&c["rows_over_L"])
+            );
+        }
         let fo = &sn["focusing"];
         let _ = writeln!(
             s,

@@ -71,6 +71,10 @@ fn lattice_frame(reference: &[DVec3], orientation_deg: f64) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// What `crumple analyze` leaves out for an imported mesh sheet.
+pub const MESH_SKIPPED: &str = "characteristic facet size along lattice rows (run lengths of the curvature sign; \
+     an imported mesh has no lattice rows): NaN in analysis.json and the CSVs";
+
 /// Everything measured on one snapshot.
 #[derive(Clone, Debug)]
 pub struct SnapshotResult {
@@ -151,7 +155,9 @@ pub fn set_beam_state(sim: &mut Simulation, q: &[[f64; 4]], plastic: Option<&[f6
 
 /// Analyses one sheet state: positions `x` of the mesh of `sim` (its
 /// reference, triangles and elastic terms, or its beam sheet in its
-/// current state), a sheet of linear size `l`.
+/// current state), a sheet of linear size `l`. `orientation_deg` is the
+/// lattice rows' angle; NaN for a sheet without lattice rows (an imported
+/// mesh, `sheet.mesh`): the run lengths along rows are then NaN.
 pub fn analyze_snapshot(
     sim: &Simulation,
     x: &[DVec3],
@@ -191,8 +197,11 @@ pub fn analyze_snapshot_with_energies(
     let lognormal = fit_lognormal(&facet_sizes);
     let gamma = fit_gamma(&facet_sizes);
     let frame = lattice_frame(&sim.x0, orientation_deg);
-    let rows = lattice_rows(&frame, a / 10.0);
-    let cols = lattice_columns(&frame, a / 10.0);
+    let (rows, cols) = if orientation_deg.is_finite() {
+        (lattice_rows(&frame, a / 10.0), lattice_columns(&frame, a / 10.0))
+    } else {
+        (Vec::new(), Vec::new())
+    };
     let h = &fields.mean_curvature;
     let run_rows = mean_run_length(&frame, h, opts.threshold, &rows, false).mean;
     let run_rows_int = mean_run_length(&frame, h, opts.threshold, &rows, true).mean;
@@ -1079,8 +1088,13 @@ fn snapshot_series(
 ) -> Result<Value, AnalyzeError> {
     let l = run.sheet_size();
     let a = run.derived.lattice_constant;
-    let frame = lattice_frame(&sim.x0, run.cfg.sheet.orientation);
-    let rows = lattice_rows(&frame, a / 10.0);
+    let orientation = run.row_orientation();
+    let frame = lattice_frame(&sim.x0, orientation);
+    let rows = if orientation.is_finite() {
+        lattice_rows(&frame, a / 10.0)
+    } else {
+        Vec::new()
+    };
     let mut table = String::from(
         "file,step,time,radius_ratio,facet_size_rows,facet_size_rows_over_L,bs_ratio,radius_of_gyration\n",
     );
@@ -1177,6 +1191,14 @@ pub(super) fn analyze_run_folder(
             "initial_radius": run.initial_radius(),
         }),
     );
+    if let (Some(m), Some(Value::Object(sh))) = (&run.derived.mesh, summary.get_mut("sheet")) {
+        sh.insert("mesh".into(), json!(m.file));
+        sh.insert(
+            "size_L_is".into(),
+            json!("the x extent of the mesh's rest bounding box"),
+        );
+        sh.insert("skipped".into(), json!(MESH_SKIPPED));
+    }
     if let Some(s) = &run.summary {
         summary.insert("run_status".into(), s.get("status").cloned().unwrap_or(Value::Null));
     }
@@ -1189,7 +1211,7 @@ pub(super) fn analyze_run_folder(
     match loaded {
         Some((p, t, x, beam)) => {
             let (es, eb) = snapshot_energies(&mut sim, &x, beam.as_ref());
-            let r = analyze_snapshot_with_energies(&sim, &x, es, eb, l, a, run.cfg.sheet.orientation, opts);
+            let r = analyze_snapshot_with_energies(&sim, &x, es, eb, l, a, run.row_orientation(), opts);
             let rr = match (&ts, t) {
                 (Some(ts), Some(t)) => interpolate(&ts.time, &ts.rr, t),
                 _ => f64::NAN,

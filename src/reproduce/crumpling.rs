@@ -608,7 +608,7 @@ pub fn fractal(ctx: &mut Ctx) -> Result<Page, ReproError> {
         ))
         .map_err(|e| ReproError::Failed(e.to_string()))?;
         let d = cfg.derive().map_err(|e| ReproError::Failed(e.to_string()))?;
-        let l = d.shape.shape().width();
+        let l = d.shape.width();
         series.push((l, d.initial_radius, f, r));
     }
     let force = 0.5 * fmax_all;
