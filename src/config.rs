@@ -1052,7 +1052,7 @@ impl Config {
                         "sheet.initial_state",
                         format!("\"{p}\""),
                         format!(
-                            "the state has {} nodes, the sheet of this config {nodes}: it must come from a run of the same sheet (shape, size, lattice constant, orientation)",
+                            "the state has {} nodes, the sheet of this config {nodes}: it must come from a run of the same sheet (shape, size, lattice constant, orientation; or the same sheet.mesh)",
                             ck.x.len()
                         ),
                     ));

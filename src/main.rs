@@ -925,7 +925,7 @@ fn sweep(
     overwrite: bool,
     quiet: bool,
 ) -> ExitCode {
-    use crumple::sweep::{SweepError, SweepOptions, expand, parse_param, run_sweep};
+    use crumple::sweep::{SweepError, SweepOptions, expand_in, parse_param, run_sweep};
     let fail = |e: SweepError| {
         eprintln!("error: {e}");
         ExitCode::from(match e {
@@ -951,7 +951,11 @@ fn sweep(
         eprintln!("error: --jobs must be ≥ 1");
         return ExitCode::from(EXIT_INPUT);
     }
-    let members = match expand(&base, &params) {
+    let base_dir = config.as_deref().map(|p| match p.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    });
+    let members = match expand_in(&base, &params, base_dir.as_deref()) {
         Ok(m) => m,
         Err(e) => return fail(e),
     };

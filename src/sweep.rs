@@ -134,6 +134,12 @@ fn sanitize(v: &str) -> String {
 /// Expands the cartesian product of `params` over the base config text and
 /// validates every member (the first parameter varies slowest).
 pub fn expand(base: &str, params: &[Param]) -> Result<Vec<Member>, SweepError> {
+    expand_in(base, params, None)
+}
+
+/// [`expand`] with relative paths of the config (`sheet.mesh`) taken from
+/// `base_dir` (the base config's folder).
+pub fn expand_in(base: &str, params: &[Param], base_dir: Option<&Path>) -> Result<Vec<Member>, SweepError> {
     if params.is_empty() {
         return Err(SweepError::Input("give at least one --param KEY=V1,V2,…".into()));
     }
@@ -164,7 +170,7 @@ pub fn expand(base: &str, params: &[Param]) -> Result<Vec<Member>, SweepError> {
             name.push_str(&format!("_{}={}", short[k], sanitize(v)));
         }
         let text = toml::to_string(&t).map_err(|e| SweepError::Input(format!("cannot write a member config: {e}")))?;
-        let cfg = Config::from_toml(&text).map_err(|e| {
+        let mut cfg = Config::from_toml(&text).map_err(|e| {
             let keys: Vec<&str> = params.iter().map(|p| p.key.as_str()).collect();
             SweepError::Input(format!(
                 "member {name} ({}): {e} (is `{}` a config key? see `crumple default-config`)",
@@ -176,6 +182,7 @@ pub fn expand(base: &str, params: &[Param]) -> Result<Vec<Member>, SweepError> {
                 keys.join("`, `")
             ))
         })?;
+        cfg.base_dir = base_dir.map(Path::to_path_buf);
         let derived = cfg.derive().map_err(|e| {
             SweepError::Input(format!(
                 "member {name} ({}): {e}",

@@ -1,0 +1,368 @@
+//! Imported triangle meshes as the sheet of `crumple run` (`sheet.mesh`):
+//! an end-to-end crumple of a curved cap, the rest shape honoured (no
+//! elastic force at rest), refused meshes and keys (exit 2, nothing
+//! written), and exact resume; a changed mesh is refused on resume and as
+//! `sheet.initial_state`.
+
+use std::path::{Path, PathBuf};
+
+mod common;
+use common::bin;
+
+use crumple::config::Config;
+use crumple::lattice::{Shape, generate};
+use crumple::mesh::Mesh;
+use crumple::mesh::import::write_obj;
+use glam::DVec3;
+
+const H: f64 = 1e-4;
+/// Lattice constant of the generated meshes (1.5 h: every edge ≥ h).
+const A: f64 = 1.5e-4;
+
+fn tmp(name: &str) -> PathBuf {
+    common::tmp("mesh", name)
+}
+
+/// A disk lattice of diameter 20 a (367 nodes) laid isometrically along
+/// the meridians onto a sphere of radius `r` (a spherical cap opening to
+/// +z; flat for `r` = ∞), or, with `crease`, folded by that angle along x = 0.
+fn disk(r: f64, crease: f64) -> Mesh {
+    let m = generate(Shape::Disk { diameter: 20.0 * A }, A, 0.0);
+    let positions = m
+        .reference
+        .iter()
+        .map(|p| {
+            let q = if crease != 0.0 {
+                if p.x > 0.0 {
+                    DVec3::new(p.x * crease.cos(), p.y, p.x * crease.sin())
+                } else {
+                    *p
+                }
+            } else if r.is_finite() {
+                let s = p.length();
+                let th = s / r;
+                let k = if s > 0.0 { r * th.sin() / s } else { 1.0 };
+                DVec3::new(p.x * k, p.y * k, r * (1.0 - th.cos()))
+            } else {
+                *p
+            };
+            q.to_array()
+        })
+        .collect();
+    Mesh {
+        positions,
+        triangles: m.triangles,
+    }
+}
+
+/// The config text of a small crumple of the mesh `mesh` (as written in
+/// the `[sheet]` table) with `extra` lines appended to `[sheet]`.
+fn config_text(mesh: &str, extra: &str) -> String {
+    format!(
+        "[material]\nyoungs_modulus = 1.0e9\nthickness = {H:e}\ndensity = 1000.0\n\
+         [sheet]\nmesh = \"{mesh}\"\nseed = 3\n{extra}\n\
+         [confinement]\nkind = \"sphere\"\nshrink_speed = 5.0\nstop_volume_fraction = 0.2\n\
+         [output]\nsnapshot_interval = 1000\ncheckpoint_interval = 700\n"
+    )
+}
+
+/// A folder with `meshes/cap.obj` and a config `run.toml` referring to it
+/// relative to the config's folder.
+fn setup(name: &str, extra: &str) -> (PathBuf, PathBuf) {
+    let d = tmp(name);
+    std::fs::create_dir_all(d.join("meshes")).unwrap();
+    std::fs::write(d.join("meshes/cap.obj"), write_obj(&disk(3e-3, 0.0))).unwrap();
+    let cfg = d.join("run.toml");
+    std::fs::write(&cfg, config_text("meshes/cap.obj", extra)).unwrap();
+    (d, cfg)
+}
+
+fn run(args: &[&str], cwd: &Path) -> std::process::Output {
+    bin().args(args).current_dir(cwd).output().unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn a_curved_mesh_sheet_crumples_end_to_end_from_a_self_contained_run_folder() {
+    let (d, cfg) = setup("e2e", "");
+    // Run from another working directory: the mesh path is the config's.
+    let elsewhere = std::env::temp_dir();
+    let mut outs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = d.join(format!("out{threads}"));
+        let r = run(
+            &["--threads", threads, "run", "--quiet", s(&cfg), "-o", s(&out)],
+            &elsewhere,
+        );
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        outs.push(out);
+    }
+    assert!(common::assert_same_outputs(&outs[0], &outs[1]) >= 3);
+    let out = &outs[0];
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let mesh = disk(3e-3, 0.0);
+    assert_eq!(summary["nodes"], mesh.positions.len());
+    assert!(
+        summary["status"].as_str().unwrap().starts_with("completed"),
+        "{summary}"
+    );
+    let phi = summary["volume_fraction"].as_f64().unwrap();
+    assert!((0.2..0.21).contains(&phi), "{phi}");
+    assert!(
+        summary["relative_balance_error"].as_f64().unwrap().abs() < 1e-2,
+        "{summary}"
+    );
+    // The run folder holds the mesh as read and refers to that copy.
+    assert_eq!(
+        std::fs::read(out.join("sheet_mesh.obj")).unwrap(),
+        std::fs::read(d.join("meshes/cap.obj")).unwrap()
+    );
+    let resolved = std::fs::read_to_string(out.join("config.resolved.toml")).unwrap();
+    assert!(resolved.contains("mesh = \"sheet_mesh.obj\""), "{resolved}");
+    let config_part = resolved.split("# Derived").next().unwrap();
+    assert!(!config_part.contains("lattice_constant ="), "{resolved}");
+    assert!(resolved.contains("file = \"meshes/cap.obj\""), "{resolved}");
+    // The snapshots' reference is the imported rest shape.
+    let vtu = crumple::output::vtu_read::read_vtu(&out.join("snapshots/snap_000000000.vtu")).unwrap();
+    let reference = vtu.vector("reference").unwrap();
+    assert_eq!(reference.len(), mesh.positions.len());
+    for (p, q) in reference.iter().zip(&mesh.positions) {
+        assert!(
+            (DVec3::from_array(*p) - DVec3::from_array(*q)).length() < 1e-15,
+            "{p:?} {q:?}"
+        );
+    }
+    assert_eq!(vtu.triangles.len(), mesh.triangles.len());
+    // Without the original mesh, the folder is still analysed; the measure
+    // along lattice rows is skipped with its reason.
+    std::fs::remove_file(d.join("meshes/cap.obj")).unwrap();
+    let r = run(&["analyze", s(out)], &elsewhere);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(stdout.contains("not measured on a mesh sheet"), "{stdout}");
+    let a: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis/analysis.json")).unwrap()).unwrap();
+    assert_eq!(a["sheet"]["mesh"], "sheet_mesh.obj");
+    assert!(a["sheet"]["skipped"].as_str().unwrap().contains("lattice rows"));
+    let _ = std::fs::remove_dir_all(d);
+}
+
+#[test]
+fn a_beam_sheet_from_a_curved_mesh_runs() {
+    let (d, cfg) = setup("beam", "");
+    let text = std::fs::read_to_string(&cfg).unwrap().replace(
+        "[confinement]",
+        "[model]\nkind = \"beam\"\n[run]\nmax_steps = 3000\n[confinement]",
+    );
+    std::fs::write(&cfg, text).unwrap();
+    let out = d.join("out");
+    let r = run(&["run", "--quiet", s(&cfg), "-o", s(&out)], &d);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["steps"], 3000);
+    assert!(summary["energies"]["bending"].as_f64().unwrap() > 0.0);
+    let _ = std::fs::remove_dir_all(d);
+}
+
+/// The largest elastic force of the sheet of `text` (base folder `dir`) at
+/// its rest shape, and after moving one interior node by 10⁻³ a along z.
+fn rest_and_probe_forces(text: &str, dir: &Path) -> (f64, f64, f64) {
+    let mut cfg = Config::from_toml(text).unwrap();
+    cfg.base_dir = Some(dir.to_path_buf());
+    let d = cfg.derive().unwrap();
+    let mut sim = crumple::setup::build(&cfg, &d);
+    assert_eq!(sim.x, sim.x0, "no perturbation asked");
+    sim.compute_forces();
+    let fmax = |f: &[DVec3]| f.iter().map(|v| v.length()).fold(0.0, f64::max);
+    let rest = fmax(&sim.f);
+    let e_rest = sim.energies.stretching + sim.energies.bending;
+    let centre = (0..sim.nodes())
+        .min_by(|&i, &j| sim.x0[i].truncate().length().total_cmp(&sim.x0[j].truncate().length()))
+        .unwrap();
+    sim.x[centre].z += 1e-3 * A;
+    sim.compute_forces();
+    (rest, fmax(&sim.f), e_rest)
+}
+
+#[test]
+fn a_curved_or_creased_mesh_sheet_is_stress_free_at_rest() {
+    let d = tmp("rest");
+    std::fs::create_dir_all(&d).unwrap();
+    for (name, mesh) in [("cap", disk(2e-3, 0.0)), ("crease", disk(f64::INFINITY, 0.5))] {
+        let file = format!("{name}.obj");
+        std::fs::write(d.join(&file), write_obj(&mesh)).unwrap();
+        for model in ["seung", "beam"] {
+            let text = format!(
+                "[material]\nyoungs_modulus = 1.0e9\nthickness = {H:e}\ndensity = 1000.0\n\
+                 [sheet]\nmesh = \"{file}\"\nperturbation = 0.0\n[model]\nkind = \"{model}\"\n\
+                 [contacts]\nkind = \"none\"\n[confinement]\nkind = \"none\"\n[run]\nmax_steps = 1\n"
+            );
+            let (rest, probe, e_rest) = rest_and_probe_forces(&text, &d);
+            // 10⁻³ a of displacement gives forces of order 10⁻³ k a; at rest
+            // only rounding remains.
+            assert!(probe > 1e-4 * 8.66e4 * A, "{name} {model}: probe {probe:e}");
+            assert!(rest < 1e-9 * probe, "{name} {model}: rest {rest:e} vs probe {probe:e}");
+            assert!(e_rest.abs() < 1e-20, "{name} {model}: rest energy {e_rest:e}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(d);
+}
+
+#[test]
+fn bad_meshes_and_conflicting_keys_exit_2_naming_what_is_wrong_and_write_nothing() {
+    let d = tmp("bad");
+    std::fs::create_dir_all(&d).unwrap();
+    let good = write_obj(&disk(3e-3, 0.0));
+    // A fourth triangle on the edge of two others: non-manifold.
+    let nonmanifold = "v 0 0 0\nv 1e-3 0 0\nv 0 1e-3 0\nv 0 -1e-3 0\nv 0 0 1e-3\nf 1 2 3\nf 2 1 4\nf 1 2 5\n";
+    let flipped = "v 0 0 0\nv 1e-3 0 0\nv 0 1e-3 0\nv 1e-3 1e-3 0\nf 1 2 3\nf 2 3 4\n";
+    let duplicate = "v 0 0 0\nv 1e-3 0 0\nv 0 1e-3 0\nv 1e-3 1e-3 0\nf 1 2 3\nf 2 4 3\nf 3 2 1\n";
+    let fine = write_obj(&Mesh {
+        positions: generate(Shape::Disk { diameter: 20.0 * A }, 0.8 * H, 0.0)
+            .reference
+            .iter()
+            .map(|p| p.to_array())
+            .collect(),
+        triangles: generate(Shape::Disk { diameter: 20.0 * A }, 0.8 * H, 0.0).triangles,
+    });
+    for (f, text) in [
+        ("good.obj", good.as_str()),
+        ("nonmanifold.obj", nonmanifold),
+        ("flipped.obj", flipped),
+        ("duplicate.obj", duplicate),
+        ("fine.obj", fine.as_str()),
+        ("sheet.ply", good.as_str()),
+    ] {
+        std::fs::write(d.join(f), text).unwrap();
+    }
+    let cases: &[(&str, &str, &[&str])] = &[
+        ("missing.obj", "", &["sheet.mesh", "missing.obj", "cannot read"]),
+        (
+            "nonmanifold.obj",
+            "",
+            &["sheet.mesh", "edge (0, 1) is non-manifold", "3 triangles"],
+        ),
+        (
+            "flipped.obj",
+            "",
+            &["sheet.mesh", "inconsistent orientation", "edge 1 → 2", "triangles 0"],
+        ),
+        ("duplicate.obj", "", &["sheet.mesh", "duplicates", "triangles 0"]),
+        ("sheet.ply", "", &["sheet.mesh", ".obj, .stl, .vtk or .vtu"]),
+        ("fine.obj", "", &["sheet.mesh", "shortest edge", "below the thickness"]),
+        (
+            "good.obj",
+            "shape = \"square\"",
+            &["sheet.shape", "sheet.mesh", "only sheet.perturbation"],
+        ),
+        (
+            "good.obj",
+            "lattice_constant = 1e-4",
+            &["sheet.lattice_constant", "sheet.mesh"],
+        ),
+        ("good.obj", "fold = { at = 0.5 }", &["sheet.fold", "sheet.mesh"]),
+        ("good.obj", "orientation = 10.0", &["sheet.orientation", "sheet.mesh"]),
+    ];
+    for (mesh, extra, want) in cases {
+        let cfg = d.join("c.toml");
+        std::fs::write(&cfg, config_text(mesh, extra)).unwrap();
+        let out = d.join("out");
+        for cmd in ["check", "run"] {
+            let args: Vec<&str> = if cmd == "run" {
+                vec!["run", "--quiet", s(&cfg), "-o", s(&out)]
+            } else {
+                vec!["check", s(&cfg)]
+            };
+            let r = run(&args, &d);
+            let err = String::from_utf8_lossy(&r.stderr);
+            assert_eq!(r.status.code(), Some(2), "{mesh} {extra} {cmd}: {err}");
+            for w in *want {
+                assert!(err.contains(w), "{mesh} {extra} {cmd}: `{w}` not in {err}");
+            }
+            assert!(!out.exists(), "{mesh} {extra}: {} was created", out.display());
+        }
+    }
+    // The good mesh itself passes, and without contacts the fine one too.
+    let cfg = d.join("c.toml");
+    std::fs::write(&cfg, config_text("good.obj", "")).unwrap();
+    assert!(run(&["check", s(&cfg)], &d).status.success());
+    std::fs::write(
+        &cfg,
+        config_text("fine.obj", "").replace("[confinement]", "[contacts]\nkind = \"none\"\n[confinement]"),
+    )
+    .unwrap();
+    let r = run(&["check", s(&cfg)], &d);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let _ = std::fs::remove_dir_all(d);
+}
+
+#[test]
+fn a_mesh_run_resumes_bit_identically_and_refuses_another_mesh() {
+    let (d, cfg) = setup("resume", "");
+    let full = d.join("full");
+    let r = run(&["run", "--quiet", s(&cfg), "-o", s(&full)], &d);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let part = d.join("part");
+    let r = run(
+        &[
+            "--threads",
+            "2",
+            "run",
+            "--quiet",
+            "--stop-at-step",
+            "1500",
+            s(&cfg),
+            "-o",
+            s(&part),
+        ],
+        &d,
+    );
+    assert_eq!(r.status.code(), Some(130), "{}", String::from_utf8_lossy(&r.stderr));
+    // The resume reads the run folder's copy, not the original.
+    std::fs::remove_file(d.join("meshes/cap.obj")).unwrap();
+    let copy = part.join("sheet_mesh.obj");
+    let original = std::fs::read_to_string(&copy).unwrap();
+    // A changed copy (one coordinate) is refused.
+    let i = original.find("\nv ").unwrap() + 1;
+    let end = i + original[i..].find('\n').unwrap();
+    let xyz: Vec<f64> = original[i + 2..end]
+        .split_whitespace()
+        .map(|c| c.parse().unwrap())
+        .collect();
+    let moved = format!("v {:e} {:e} {:e}", xyz[0], xyz[1], xyz[2] + 1e-3 * A);
+    let changed = format!("{}{moved}{}", &original[..i], &original[end..]);
+    std::fs::write(&copy, &changed).unwrap();
+    let r = run(&["resume", "--quiet", s(&part)], &d);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("not the checkpoint's") && err.contains("sheet_mesh.obj"),
+        "{err}"
+    );
+    std::fs::write(&copy, &original).unwrap();
+    let r = run(&["--threads", "1", "resume", "--quiet", s(&part)], &d);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(common::assert_same_outputs(&full, &part) >= 3);
+    assert_eq!(
+        std::fs::read(full.join("checkpoint.bin")).unwrap(),
+        std::fs::read(part.join("checkpoint.bin")).unwrap()
+    );
+    // sheet.initial_state from the cap run on a flat mesh of the same
+    // lattice (same nodes and triangles, other rest shape) is refused.
+    std::fs::write(d.join("meshes/flat.obj"), write_obj(&disk(f64::INFINITY, 0.0))).unwrap();
+    let text = config_text("meshes/flat.obj", &format!("initial_state = \"{}\"", s(&full)))
+        .replace("stop_volume_fraction = 0.2", "stop_volume_fraction = 0.3");
+    std::fs::write(&cfg, text).unwrap();
+    let out = d.join("from-state");
+    let r = run(&["run", "--quiet", s(&cfg), "-o", s(&out)], &d);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("another sheet"), "{err}");
+    assert!(!out.exists());
+    let _ = std::fs::remove_dir_all(d);
+}
