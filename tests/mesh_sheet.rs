@@ -364,5 +364,13 @@ fn a_mesh_run_resumes_bit_identically_and_refuses_another_mesh() {
     assert_eq!(r.status.code(), Some(2), "{err}");
     assert!(err.contains("another sheet"), "{err}");
     assert!(!out.exists());
+    // From the same mesh (given by its absolute path: the run's copy) it starts.
+    let copy = full.join("sheet_mesh.obj");
+    let text = config_text(s(&copy), &format!("initial_state = \"{}\"", s(&full)))
+        .replace("stop_volume_fraction = 0.2", "stop_volume_fraction = 0.3")
+        .replace("[output]", "[run]\nmax_steps = 300\n[output]");
+    std::fs::write(&cfg, text).unwrap();
+    let r = run(&["run", "--quiet", s(&cfg), "-o", s(&out)], &d);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let _ = std::fs::remove_dir_all(d);
 }
