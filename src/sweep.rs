@@ -169,6 +169,15 @@ pub fn expand_in(base: &str, params: &[Param], base_dir: Option<&Path>) -> Resul
             values.push((p.key.clone(), v.clone()));
             name.push_str(&format!("_{}={}", short[k], sanitize(v)));
         }
+        // A relative sheet.mesh is the base config's: made absolute, so that
+        // the member configs written into the sweep folder stand alone.
+        if let (Some(dir), Some(toml::Value::Table(sheet))) = (base_dir, t.get_mut("sheet"))
+            && let Some(toml::Value::String(m)) = sheet.get_mut("mesh")
+            && Path::new(m.as_str()).is_relative()
+        {
+            let p = dir.join(m.as_str());
+            *m = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
+        }
         let text = toml::to_string(&t).map_err(|e| SweepError::Input(format!("cannot write a member config: {e}")))?;
         let mut cfg = Config::from_toml(&text).map_err(|e| {
             let keys: Vec<&str> = params.iter().map(|p| p.key.as_str()).collect();

@@ -374,3 +374,41 @@ fn a_mesh_run_resumes_bit_identically_and_refuses_another_mesh() {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let _ = std::fs::remove_dir_all(d);
 }
+
+#[test]
+fn a_sweep_over_a_mesh_sheet_writes_member_configs_that_stand_alone() {
+    let (d, cfg) = setup("sweep", "");
+    let text = std::fs::read_to_string(&cfg)
+        .unwrap()
+        .replace("[output]", "[run]\nmax_steps = 100\n[output]");
+    std::fs::write(&cfg, text).unwrap();
+    let out = d.join("sw");
+    let r = run(
+        &[
+            "sweep",
+            s(&cfg),
+            "--param",
+            "sheet.seed=1,2",
+            "--out",
+            s(&out),
+            "--quiet",
+        ],
+        &std::env::temp_dir(),
+    );
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let mut n = 0;
+    for e in std::fs::read_dir(out.join("configs")).unwrap() {
+        let p = e.unwrap().path();
+        let member: Config = Config::from_file(&p).unwrap();
+        let mesh = member.sheet.mesh.clone().unwrap();
+        assert!(Path::new(&mesh).is_absolute(), "{mesh}");
+        // It derives from the sweep folder, away from the base config.
+        assert_eq!(member.derive().unwrap().nodes, disk(3e-3, 0.0).positions.len());
+        n += 1;
+    }
+    assert_eq!(n, 2);
+    for m in ["000_seed=1", "001_seed=2"] {
+        assert!(out.join(m).join("sheet_mesh.obj").is_file(), "{m}");
+    }
+    let _ = std::fs::remove_dir_all(d);
+}
