@@ -412,3 +412,61 @@ fn a_sweep_over_a_mesh_sheet_writes_member_configs_that_stand_alone() {
     }
     let _ = std::fs::remove_dir_all(d);
 }
+
+/// The last row of a run folder's time series, as numbers.
+fn last_row(dir: &Path) -> Vec<f64> {
+    let t = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    t.lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|c| c.parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn a_flat_mesh_written_from_the_lattice_crumples_like_the_lattice() {
+    // Same nodes, triangles, perturbation (along the +z normals) and, with
+    // the constants that depend on a or on the node degree pinned, the same
+    // dynamics: only the node mass (ρ h A / N, A summed by another routine)
+    // can differ in the last bits.
+    let d = tmp("flat");
+    std::fs::create_dir_all(&d).unwrap();
+    let m = generate(Shape::Disk { diameter: 20.0 * A }, A, 0.0);
+    let mesh = Mesh {
+        positions: m.reference.iter().map(|p| p.to_array()).collect(),
+        triangles: m.triangles.clone(),
+    };
+    std::fs::write(d.join("flat.obj"), write_obj(&mesh)).unwrap();
+    let pinned = "[integrator]\ntime_step = 3.0e-8\ndamping = 7.0e3\n\
+                  [contacts]\nkind = \"triangles\"\nstiffness = 2.25e5\nskin = 3.3e-5\n\
+                  [confinement]\nkind = \"sphere\"\ninitial_radius = 1.6e-3\nshrink_speed = 5.0\n\
+                  stop_volume_fraction = 0.3\n[output]\nsnapshots = false\n";
+    let head = format!("[material]\nyoungs_modulus = 1.0e9\nthickness = {H:e}\ndensity = 1000.0\n");
+    let sheets = [
+        format!(
+            "[sheet]\nshape = \"disk\"\ndiameter = {:e}\nlattice_constant = {A:e}\nperturbation = 1.5e-6\n",
+            20.0 * A
+        ),
+        "[sheet]\nmesh = \"flat.obj\"\nperturbation = 1.5e-6\n".to_string(),
+    ];
+    let mut rows = Vec::new();
+    for (k, sheet) in sheets.iter().enumerate() {
+        let cfg = d.join(format!("c{k}.toml"));
+        std::fs::write(&cfg, format!("{head}{sheet}{pinned}")).unwrap();
+        let out = d.join(format!("out{k}"));
+        let r = run(&["run", "--quiet", s(&cfg), "-o", s(&out)], &d);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        rows.push(last_row(&out));
+    }
+    assert_eq!(rows[0][0], rows[1][0], "steps");
+    // stretching, bending, wall, total, work, contacts (pairs)
+    for c in [4, 5, 7, 9, 10, 16] {
+        let (a, b) = (rows[0][c], rows[1][c]);
+        assert!(
+            a > 0.0 && ((a - b) / a).abs() < 1e-7,
+            "column {c}: lattice {a:e}, mesh {b:e}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(d);
+}
