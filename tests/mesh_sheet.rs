@@ -152,7 +152,7 @@ fn a_curved_mesh_sheet_crumples_end_to_end_from_a_self_contained_run_folder() {
 }
 
 #[test]
-fn a_beam_sheet_from_a_curved_mesh_runs() {
+fn a_beam_sheet_from_a_curved_mesh_runs_and_resumes_bit_identically() {
     let (d, cfg) = setup("beam", "");
     let text = std::fs::read_to_string(&cfg).unwrap().replace(
         "[confinement]",
@@ -166,6 +166,26 @@ fn a_beam_sheet_from_a_curved_mesh_runs() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["steps"], 3000);
     assert!(summary["energies"]["bending"].as_f64().unwrap() > 0.0);
+    // Stopped on 2 threads and resumed on 1: the same bits.
+    let part = d.join("part");
+    let r = run(
+        &[
+            "--threads",
+            "2",
+            "run",
+            "--quiet",
+            "--stop-at-step",
+            "1400",
+            s(&cfg),
+            "-o",
+            s(&part),
+        ],
+        &d,
+    );
+    assert_eq!(r.status.code(), Some(130), "{}", String::from_utf8_lossy(&r.stderr));
+    let r = run(&["--threads", "1", "resume", "--quiet", s(&part)], &d);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(common::assert_same_outputs(&out, &part) >= 3);
     let _ = std::fs::remove_dir_all(d);
 }
 
