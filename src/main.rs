@@ -135,6 +135,9 @@ enum Cmd {
     /// Planar rod model (discrete elastica): scenarios compared with the
     /// theory baselines (see README, Planar elastica).
     Rod {
+        /// Replace the files of a non-empty output folder (-o/--out).
+        #[arg(long, global = true)]
+        overwrite: bool,
         #[command(subcommand)]
         case: RodCmd,
     },
@@ -594,21 +597,25 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
     }
 }
 
-fn rod(case: RodCmd) -> ExitCode {
+fn rod(case: RodCmd, overwrite: bool) -> ExitCode {
     use crumple::rod::commands as rc;
     let result = match case {
         RodCmd::Euler {
             segments,
             post_delta,
             out,
-        } => rc::euler(&rc::EulerOptions { segments, post_delta }, out.as_deref()),
-        RodCmd::Loop { segments, out } => rc::elastic_loop(&rc::LoopOptions { segments }, out.as_deref()),
+        } => rc::euler(&rc::EulerOptions { segments, post_delta }, out.as_deref(), overwrite),
+        RodCmd::Loop { segments, out } => rc::elastic_loop(&rc::LoopOptions { segments }, out.as_deref(), overwrite),
         RodCmd::Cylinder {
             segments,
             eps,
             branch,
             out,
-        } => rc::cylinder(&rc::CylinderOptions { segments, eps, branch }, out.as_deref()),
+        } => rc::cylinder(
+            &rc::CylinderOptions { segments, eps, branch },
+            out.as_deref(),
+            overwrite,
+        ),
         RodCmd::Bilateral {
             h_over_l0,
             segments,
@@ -641,9 +648,9 @@ fn rod(case: RodCmd) -> ExitCode {
                 shapes_at: if sweep { Vec::new() } else { shapes_at },
             };
             let s = sweep.then_some(rc::SweepOptions { ratios, segs_per_h });
-            rc::bilateral(&o, s.as_ref(), out.as_deref())
+            rc::bilateral(&o, s.as_ref(), out.as_deref(), overwrite)
         }
-        RodCmd::Validate { sections, fine, out } => rc::validate(&sections, fine, out.as_deref()),
+        RodCmd::Validate { sections, fine, out } => rc::validate(&sections, fine, out.as_deref(), overwrite),
     };
     match result {
         Ok(text) => {
@@ -832,7 +839,7 @@ fn dispatch(cmd: Cmd) -> ExitCode {
             };
             report(crumple::run::resume(&dir, &opts), &dir, quiet)
         }
-        Cmd::Rod { case } => rod(case),
+        Cmd::Rod { case, overwrite } => rod(case, overwrite),
         Cmd::Scenario { case } => scenario(case),
         Cmd::Reproduce {
             ids,

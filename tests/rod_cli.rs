@@ -52,6 +52,24 @@ fn rod_euler_end_to_end() {
     // second-order convergence: doubling the resolution divides the error by ~4
     let (e1, e2) = ((ratio[0] - 1.0).abs(), (ratio[1] - 1.0).abs());
     assert!(e2 < 0.35 * e1, "{e1} -> {e2}");
+    // The folder now holds files: a second run is refused (exit 2, the
+    // files untouched) unless --overwrite is given.
+    let before = std::fs::read(out.join("euler.csv")).unwrap();
+    let again = bin()
+        .args(["rod", "euler", "--segments", "40", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--overwrite"));
+    assert_eq!(std::fs::read(out.join("euler.csv")).unwrap(), before);
+    let over = bin()
+        .args(["rod", "--overwrite", "euler", "--segments", "40", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(over.status.success(), "{}", String::from_utf8_lossy(&over.stderr));
+    assert_ne!(std::fs::read(out.join("euler.csv")).unwrap(), before);
     let _ = std::fs::remove_dir_all(&out);
 }
 

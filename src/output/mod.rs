@@ -2,8 +2,11 @@
 //! summaries (JSON). Whole files are written atomically (temporary file,
 //! then rename), so an interrupted run never leaves a half-written one.
 
+pub mod sink;
 pub mod vtk;
 pub mod vtu_read;
+
+pub use sink::{Sink, SinkError};
 
 use std::io::Write;
 use std::path::Path;

@@ -36,56 +36,13 @@ fn input<T>(msg: String) -> Result<T, RodError> {
     Err(RodError::Input(msg))
 }
 
-/// Where CSV files go (or nowhere), with the list of files written.
-pub struct Sink {
-    dir: Option<PathBuf>,
-    /// Paths written so far.
-    pub written: Vec<PathBuf>,
-}
+use crate::output::Sink;
 
-impl Sink {
-    /// Create the folder (if any). An unusable folder is an input error.
-    pub fn new(dir: Option<&Path>) -> Result<Self, RodError> {
-        if let Some(d) = dir
-            && let Err(e) = std::fs::create_dir_all(d)
-        {
-            return input(format!("cannot create output folder {}: {e}", d.display()));
-        }
-        Ok(Self {
-            dir: dir.map(Path::to_path_buf),
-            written: Vec::new(),
-        })
-    }
-
-    /// Write one file atomically (no-op without a folder).
-    pub fn write(&mut self, name: &str, text: &str) -> Result<(), RodError> {
-        let Some(d) = &self.dir else { return Ok(()) };
-        let path = d.join(name);
-        crate::output::write_atomic(&path, text.as_bytes()).map_err(|source| RodError::Io {
-            path: path.clone(),
-            source,
-        })?;
-        self.written.push(path);
-        Ok(())
-    }
-
-    /// Footer naming the files written.
-    pub fn footer(&self) -> String {
-        match &self.dir {
-            None => "(no --out given: no CSV written)\n".into(),
-            Some(d) => {
-                let names: Vec<String> = self
-                    .written
-                    .iter()
-                    .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
-                    .collect();
-                format!(
-                    "wrote {} file(s) into {}: {}\n",
-                    names.len(),
-                    d.display(),
-                    names.join(", ")
-                )
-            }
+impl From<crate::output::SinkError> for RodError {
+    fn from(e: crate::output::SinkError) -> Self {
+        match e {
+            crate::output::SinkError::Write { path, source } => RodError::Io { path, source },
+            other => RodError::Input(other.to_string()),
         }
     }
 }
@@ -152,10 +109,10 @@ pub fn euler_csv(runs: &[(usize, eu::EulerResult)]) -> String {
 }
 
 /// `crumple rod euler`.
-pub fn euler(o: &EulerOptions, out: Option<&Path>) -> Result<String, RodError> {
+pub fn euler(o: &EulerOptions, out: Option<&Path>, overwrite: bool) -> Result<String, RodError> {
     check_segments(&o.segments, 4)?;
     finite_in("--post-delta", o.post_delta, 0.0, 0.05)?;
-    let mut sink = Sink::new(out)?;
+    let mut sink = Sink::new(out, overwrite)?;
     let clock = Instant::now();
     let mut text = String::new();
     let mut runs = Vec::new();
@@ -174,7 +131,7 @@ pub fn euler(o: &EulerOptions, out: Option<&Path>) -> Result<String, RodError> {
         let _ = writeln!(text, "  n_seg {n:>6}: {:.5}", r.t_crit / r.t_theory);
     }
     let _ = writeln!(text, "[euler: {:.1} s]", clock.elapsed().as_secs_f64());
-    sink.write("euler.csv", &euler_csv(&runs))?;
+    sink.write("euler.csv", euler_csv(&runs))?;
     text.push_str(&sink.footer());
     Ok(text)
 }
@@ -217,9 +174,9 @@ pub fn loop_csv(runs: &[(usize, el::LoopResult)]) -> String {
 }
 
 /// `crumple rod loop`.
-pub fn elastic_loop(o: &LoopOptions, out: Option<&Path>) -> Result<String, RodError> {
+pub fn elastic_loop(o: &LoopOptions, out: Option<&Path>, overwrite: bool) -> Result<String, RodError> {
     check_segments(&o.segments, 16)?;
-    let mut sink = Sink::new(out)?;
+    let mut sink = Sink::new(out, overwrite)?;
     let clock = Instant::now();
     let mut text = String::new();
     let mut runs = Vec::new();
@@ -230,7 +187,7 @@ pub fn elastic_loop(o: &LoopOptions, out: Option<&Path>) -> Result<String, RodEr
         });
         let _ = writeln!(text, "n_seg = {n}");
         text.push_str(&el::table(&r));
-        sink.write(&format!("loop_shape_n{n}.csv"), &cy::shape_csv(&r.shape))?;
+        sink.write(&format!("loop_shape_n{n}.csv"), cy::shape_csv(&r.shape))?;
         runs.push((n, r));
     }
     text.push_str("loop constant a = E l / BW (theory ");
@@ -243,7 +200,7 @@ pub fn elastic_loop(o: &LoopOptions, out: Option<&Path>) -> Result<String, RodEr
         );
     }
     let _ = writeln!(text, "[loop: {:.1} s]", clock.elapsed().as_secs_f64());
-    sink.write("loop.csv", &loop_csv(&runs))?;
+    sink.write("loop.csv", loop_csv(&runs))?;
     text.push_str(&sink.footer());
     Ok(text)
 }
@@ -321,7 +278,7 @@ pub fn branch_table(r: &cy::CylinderResult) -> String {
 }
 
 /// `crumple rod cylinder`.
-pub fn cylinder(o: &CylinderOptions, out: Option<&Path>) -> Result<String, RodError> {
+pub fn cylinder(o: &CylinderOptions, out: Option<&Path>, overwrite: bool) -> Result<String, RodError> {
     check_segments(&[o.segments], 64)?;
     let eps = if o.branch { branch_path() } else { o.eps.clone() };
     if eps.is_empty() {
@@ -330,7 +287,7 @@ pub fn cylinder(o: &CylinderOptions, out: Option<&Path>) -> Result<String, RodEr
     for &e in &eps {
         finite_in("--eps", e, 0.0, 1.0)?;
     }
-    let mut sink = Sink::new(out)?;
+    let mut sink = Sink::new(out, overwrite)?;
     let clock = Instant::now();
     let r = cy::run(&cy::CylinderParams {
         n_seg: o.segments,
@@ -350,11 +307,11 @@ pub fn cylinder(o: &CylinderOptions, out: Option<&Path>) -> Result<String, RodEr
         } else {
             "cylinder.csv"
         },
-        &cy::to_csv(&r),
+        cy::to_csv(&r),
     )?;
     for q in &r.points {
         if !o.branch || [0.3, 0.47, 0.5, 0.55].iter().any(|e| (q.eps - e).abs() < 1e-9) {
-            sink.write(&format!("cylinder_shape_eps{}.csv", q.eps), &cy::shape_csv(&q.shape))?;
+            sink.write(&format!("cylinder_shape_eps{}.csv", q.eps), cy::shape_csv(&q.shape))?;
         }
     }
     text.push_str(&sink.footer());
@@ -489,9 +446,9 @@ fn bilateral_one(p: &bi::BilateralParams, prefix: &str, sink: &mut Sink) -> Resu
         r.points.len(),
         p.n_seg
     );
-    sink.write(&format!("{prefix}_points.csv"), &bi::points_csv(&r))?;
-    sink.write(&format!("{prefix}_snaps.csv"), &bi::snaps_csv(&r))?;
-    sink.write(&format!("{prefix}_shapes.csv"), &bi::shapes_csv(&r))?;
+    sink.write(&format!("{prefix}_points.csv"), bi::points_csv(&r))?;
+    sink.write(&format!("{prefix}_snaps.csv"), bi::snaps_csv(&r))?;
+    sink.write(&format!("{prefix}_shapes.csv"), bi::shapes_csv(&r))?;
     Ok(text)
 }
 
@@ -536,21 +493,26 @@ fn sweep_run(base: &bi::BilateralParams, s: &SweepOptions, sink: &mut Sink) -> R
     let rows = bi::sweep_rows(&res);
     let mut text = bi::sweep_table(&rows);
     let _ = writeln!(text, "[sweep: {:.1} s]", clock.elapsed().as_secs_f64());
-    sink.write("phase_diagram.csv", &bi::phase_csv(&res))?;
-    sink.write("sweep.csv", &sweep_csv(&rows))?;
+    sink.write("phase_diagram.csv", bi::phase_csv(&res))?;
+    sink.write("sweep.csv", sweep_csv(&rows))?;
     for r in &res {
         sink.write(
             &format!("sweep_h{:.4}_points.csv", r.params.h / r.params.l0),
-            &bi::points_csv(r),
+            bi::points_csv(r),
         )?;
     }
     Ok(text)
 }
 
 /// `crumple rod bilateral` (one compression, or the `h/L0` sweep when `sweep` is given).
-pub fn bilateral(o: &BilateralOptions, sweep: Option<&SweepOptions>, out: Option<&Path>) -> Result<String, RodError> {
+pub fn bilateral(
+    o: &BilateralOptions,
+    sweep: Option<&SweepOptions>,
+    out: Option<&Path>,
+    overwrite: bool,
+) -> Result<String, RodError> {
     let p = bilateral_params(o)?;
-    let mut sink = Sink::new(out)?;
+    let mut sink = Sink::new(out, overwrite)?;
     let mut text = match sweep {
         None => bilateral_one(&p, "bilateral", &mut sink)?,
         Some(s) => sweep_run(&p, s, &mut sink)?,
@@ -564,7 +526,7 @@ pub const VALIDATE_SECTIONS: [&str; 6] = ["euler", "loop", "cylinder", "bilatera
 
 /// `crumple rod validate`: the long validation runs (helper's
 /// `examples/validate.rs`). `fine` selects the fine sweep.
-pub fn validate(sections: &[String], fine: bool, out: Option<&Path>) -> Result<String, RodError> {
+pub fn validate(sections: &[String], fine: bool, out: Option<&Path>, overwrite: bool) -> Result<String, RodError> {
     if let Some(s) = sections.iter().find(|s| !VALIDATE_SECTIONS.contains(&s.as_str())) {
         return input(format!(
             "unknown validation section {s:?} (expected one of {})",
@@ -572,7 +534,7 @@ pub fn validate(sections: &[String], fine: bool, out: Option<&Path>) -> Result<S
         ));
     }
     let want = |s: &str| sections.is_empty() || sections.iter().any(|x| x == s);
-    let mut sink = Sink::new(out)?;
+    let mut sink = Sink::new(out, overwrite)?;
     let mut text = String::new();
     if want("euler") {
         let o = EulerOptions::default();
@@ -594,7 +556,7 @@ pub fn validate(sections: &[String], fine: bool, out: Option<&Path>) -> Result<S
             let _ = writeln!(text, "n_seg = {n}");
             text.push_str(&eu::table(r));
         }
-        sink.write("euler.csv", &euler_csv(&runs))?;
+        sink.write("euler.csv", euler_csv(&runs))?;
         let _ = writeln!(text, "[euler: {:.1} s]\n", clock.elapsed().as_secs_f64());
     }
     if want("loop") {
@@ -608,11 +570,11 @@ pub fn validate(sections: &[String], fine: bool, out: Option<&Path>) -> Result<S
             let _ = writeln!(text, "n_seg = {n}");
             text.push_str(&el::table(&r));
             if n == 200 {
-                sink.write("loop_shape.csv", &cy::shape_csv(&r.shape))?;
+                sink.write("loop_shape.csv", cy::shape_csv(&r.shape))?;
             }
             runs.push((n, r));
         }
-        sink.write("loop.csv", &loop_csv(&runs))?;
+        sink.write("loop.csv", loop_csv(&runs))?;
         let _ = writeln!(text, "[loop: {:.1} s]\n", clock.elapsed().as_secs_f64());
     }
     if want("cylinder") {
@@ -627,12 +589,12 @@ pub fn validate(sections: &[String], fine: bool, out: Option<&Path>) -> Result<S
         });
         text.push_str(&cy::table(&r_small));
         text.push_str(&branch_table(&r_big));
-        sink.write("cylinder_small.csv", &cy::to_csv(&r_small))?;
-        sink.write("cylinder_branch.csv", &cy::to_csv(&r_big))?;
+        sink.write("cylinder_small.csv", cy::to_csv(&r_small))?;
+        sink.write("cylinder_branch.csv", cy::to_csv(&r_big))?;
         for q in &r_big.points {
             for e in [0.3, 0.47, 0.5, 0.55] {
                 if (q.eps - e).abs() < 1e-9 {
-                    sink.write(&format!("cylinder_shape_eps{e}.csv"), &cy::shape_csv(&q.shape))?;
+                    sink.write(&format!("cylinder_shape_eps{e}.csv"), cy::shape_csv(&q.shape))?;
                 }
             }
         }
@@ -668,7 +630,7 @@ pub fn validate(sections: &[String], fine: bool, out: Option<&Path>) -> Result<S
                 );
             }
         }
-        sink.write("bilateral_friction_points.csv", &bi::points_csv(&r1))?;
+        sink.write("bilateral_friction_points.csv", bi::points_csv(&r1))?;
         let _ = writeln!(text, "[friction: {:.1} + {:.1} s]\n", r0.seconds, r1.seconds);
     }
     if want("sweep") {

@@ -27,7 +27,7 @@ use crate::sim::Simulation;
 use crate::tools::Tools;
 use crate::topology::Topology;
 use glam::DVec3;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Errors of the scenario commands.
 #[derive(Debug, thiserror::Error)]
@@ -59,53 +59,13 @@ pub(crate) fn positive(name: &str, v: f64) -> Result<f64, ScenarioError> {
     }
 }
 
-/// An output folder (created empty; a non-empty one is refused unless
-/// `overwrite`), with the list of files written.
-pub struct Sink {
-    dir: Option<PathBuf>,
-    pub written: Vec<PathBuf>,
-}
+pub use crate::output::Sink;
 
-impl Sink {
-    pub fn new(dir: Option<&Path>, overwrite: bool) -> Result<Self, ScenarioError> {
-        if let Some(d) = dir {
-            if !overwrite && d.read_dir().map(|mut r| r.next().is_some()).unwrap_or(false) {
-                return input(format!(
-                    "output folder {} is not empty (use --overwrite to replace its files)",
-                    d.display()
-                ));
-            }
-            std::fs::create_dir_all(d)
-                .or_else(|e| input(format!("cannot create output folder {}: {e}", d.display())))?;
-        }
-        Ok(Sink {
-            dir: dir.map(Path::to_path_buf),
-            written: Vec::new(),
-        })
-    }
-
-    pub fn write(&mut self, name: &str, bytes: &[u8]) -> Result<(), ScenarioError> {
-        let Some(d) = &self.dir else { return Ok(()) };
-        let path = d.join(name);
-        crate::output::write_atomic(&path, bytes).map_err(|source| ScenarioError::Io {
-            path: path.clone(),
-            source,
-        })?;
-        self.written.push(path);
-        Ok(())
-    }
-
-    pub fn footer(&self) -> String {
-        match &self.dir {
-            None => "(no --out given: nothing written)\n".into(),
-            Some(d) => {
-                let names: Vec<String> = self
-                    .written
-                    .iter()
-                    .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
-                    .collect();
-                format!("wrote {} into {}\n", names.join(", "), d.display())
-            }
+impl From<crate::output::SinkError> for ScenarioError {
+    fn from(e: crate::output::SinkError) -> Self {
+        match e {
+            crate::output::SinkError::Write { path, source } => ScenarioError::Io { path, source },
+            other => ScenarioError::Input(other.to_string()),
         }
     }
 }
