@@ -221,7 +221,7 @@ enum ScenarioCmd {
         /// Held node columns at each side: 1 = hinged sides, 2 = clamped sides.
         #[arg(long, default_value_t = 2)]
         clamp_columns: usize,
-        /// Sheet model: seung (springs and hinges) or beam (beam elements; dynamic loading only).
+        /// Sheet model: seung (springs and hinges) or beam (beam elements; quasi-static or dynamic loading).
         #[arg(long, default_value = "seung")]
         model: String,
         /// Elasto-plastic beam sheet: yield stress σ_y/Y (the thesis' fig. 4.1 uses 0.01).

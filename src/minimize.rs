@@ -4,6 +4,8 @@
 //! energy ([`lbfgs`]), much faster on stiff sheets (stretching ≫ bending).
 //! Used by the continuum-constant tests and by quasi-static loading.
 
+use crate::par;
+use crate::sim::Simulation;
 use glam::DVec3;
 
 /// FIRE parameters (the published defaults).
@@ -89,6 +91,167 @@ pub fn fire(
         max_force: fmax,
         energy: e,
         converged: false,
+    }
+}
+
+/// Dynamical FIRE on a whole simulation: Bitzek et al.'s velocity mixing
+/// and restarts wrapped around the simulation's own integrator
+/// ([`Simulation::step`], which moves positions and, for a beam sheet, the
+/// node orientations, updates contacts and the plastic state), with the
+/// protocol held (tools and clamps do not advance, `time` stays) and the
+/// damping and heat bath off. This relaxes every degree of freedom the
+/// dynamics has, so it works for beam sheets, whose rotations [`fire`] and
+/// [`lbfgs`] do not move.
+///
+/// After each step (velocities at the full step, [`Simulation::sync`]):
+/// the power P = Σ F·v + Σ M·ω (forces and moments, node velocities and
+/// angular velocities); if P > 0 the velocities are turned towards the
+/// force in the kinetic-energy metric, v ← (1−α)v + α|u| F/(m|g|),
+/// ω ← (1−α)ω + α|u| M/(I|g|) with |u|² = Σ m v² + I ω² and
+/// |g|² = Σ |F|²/m + |M|²/I (for unit masses this is [`fire`]'s rule), and
+/// after more than 5 such steps Δt grows by 1.1 (up to `p.dt_max`) and
+/// α shrinks by 0.99; if P ≤ 0 all velocities are zeroed, Δt halves and α
+/// returns to 0.1. It stops when the largest force component is below
+/// `p.f_tol` (N, not divided by the mass as for [`fire`]) and the largest
+/// moment component below `m_tol` (N m). `p.dt` is the first time step.
+///
+/// A plastic sheet yields along the relaxation path (each step runs the
+/// return mapping), so its plastic work is booked as in the dynamics; the
+/// kinetic energy FIRE removes (mixing, restarts, the final stop) is
+/// booked as dissipated. On return the velocities are zero, the time step,
+/// damping, bath and step counter are the caller's again and the forces
+/// are recomputed (plastic state frozen). `iterations` counts the steps
+/// (one force evaluation each); a non-finite state stops the run with a
+/// non-finite `energy` and `converged = false`.
+pub fn fire_simulation(sim: &mut Simulation, p: Fire, m_tol: f64) -> FireResult {
+    let (n_min, f_inc, f_dec, a_start, f_a) = (5, 1.1, 0.5, 0.1, 0.99);
+    sim.sync();
+    let (dt0, damping0, step0) = (sim.dt, sim.damping, sim.step);
+    let thermostat = sim.thermostat.take();
+    let rates = sim.beam.as_mut().map(|b| std::mem::take(&mut b.damping_rates));
+    sim.damping = 0.0;
+    sim.relaxing = true;
+    stop_all(sim);
+    sim.compute_forces();
+    let n = sim.nodes();
+    let mut scratch = vec![[0.0; 3]; par::chunks_for(n)];
+    let mut dt = p.dt;
+    let mut alpha = a_start;
+    let mut since_neg = 0;
+    let mut out = FireResult {
+        iterations: p.max_iter,
+        max_force: f64::NAN,
+        energy: f64::NAN,
+        converged: false,
+    };
+    let mut finite = true;
+    for it in 0..p.max_iter {
+        let (fmax, mmax) = largest_components(sim);
+        if fmax < p.f_tol && mmax < m_tol {
+            out.iterations = it;
+            out.converged = true;
+            break;
+        }
+        let [power, u2, g2] = power_and_norms(sim, &mut scratch);
+        if power > 0.0 {
+            let ke = sim.kinetic_energy();
+            mix_velocities(sim, alpha, (u2 / g2.max(1e-300)).sqrt());
+            sim.dissipated += ke - sim.kinetic_energy();
+            since_neg += 1;
+            if since_neg > n_min {
+                dt = (dt * f_inc).min(p.dt_max);
+                alpha *= f_a;
+            }
+        } else {
+            since_neg = 0;
+            dt *= f_dec;
+            alpha = a_start;
+            stop_all(sim);
+        }
+        sim.dt = dt;
+        if sim.step().is_err() {
+            finite = false;
+            out.iterations = it + 1;
+            break;
+        }
+        sim.sync();
+    }
+    sim.relaxing = false;
+    sim.dt = dt0;
+    sim.damping = damping0;
+    sim.thermostat = thermostat;
+    sim.step = step0;
+    if let (Some(b), Some(r)) = (sim.beam.as_mut(), rates) {
+        b.damping_rates = r;
+    }
+    stop_all(sim);
+    sim.compute_forces();
+    let (fmax, mmax) = largest_components(sim);
+    out.converged &= finite;
+    out.max_force = fmax;
+    out.energy = if finite && mmax.is_finite() {
+        sim.energies.potential()
+    } else {
+        f64::NAN
+    };
+    out
+}
+
+/// Zero the (full-step) velocities and angular velocities, booking their
+/// kinetic energy as dissipated.
+fn stop_all(sim: &mut Simulation) {
+    sim.dissipated += sim.kinetic_energy();
+    sim.v.iter_mut().for_each(|v| *v = DVec3::ZERO);
+    if let Some(b) = sim.beam.as_mut() {
+        b.w.iter_mut().for_each(|w| *w = DVec3::ZERO);
+    }
+}
+
+/// Largest force component and largest moment component (0 without rotations).
+fn largest_components(sim: &Simulation) -> (f64, f64) {
+    let big = |v: &[DVec3]| v.iter().map(|a| a.abs().max_element()).fold(0.0, f64::max);
+    (big(&sim.f), sim.beam.as_ref().map_or(0.0, |b| big(&b.m)))
+}
+
+/// [Σ F·v + M·ω, Σ m v² + I ω², Σ |F|²/m + |M|²/I], summed over fixed
+/// chunks (the same bits for any thread count).
+fn power_and_norms(sim: &Simulation, scratch: &mut [[f64; 3]]) -> [f64; 3] {
+    let (m, v, f) = (sim.mass, &sim.v, &sim.f);
+    let rot = sim.beam.as_ref().map(|b| (b.inertia, &b.w, &b.m));
+    par::chunked_reduce(
+        v.len(),
+        scratch,
+        [0.0; 3],
+        |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2]],
+        |r| {
+            let mut s = [0.0; 3];
+            for i in r {
+                s[0] += f[i].dot(v[i]);
+                s[1] += m * v[i].length_squared();
+                s[2] += f[i].length_squared() / m;
+                if let Some((inertia, w, mo)) = rot {
+                    s[0] += mo[i].dot(w[i]);
+                    s[1] += inertia * w[i].length_squared();
+                    s[2] += mo[i].length_squared() / inertia;
+                }
+            }
+            s
+        },
+    )
+}
+
+/// FIRE's mixing v ← (1−α)v + α c F/m, ω ← (1−α)ω + α c M/I with
+/// c = |u|/|g| (see [`fire_simulation`]).
+fn mix_velocities(sim: &mut Simulation, alpha: f64, c: f64) {
+    let ct = alpha * c / sim.mass;
+    for (v, f) in sim.v.iter_mut().zip(&sim.f) {
+        *v = *v * (1.0 - alpha) + *f * ct;
+    }
+    if let Some(b) = sim.beam.as_mut() {
+        let cr = alpha * c / b.inertia;
+        for (w, m) in b.w.iter_mut().zip(&b.m) {
+            *w = *w * (1.0 - alpha) + *m * cr;
+        }
     }
 }
 

@@ -343,6 +343,11 @@ pub struct Simulation {
     scratch1: Vec<f64>,
     /// The closing half kick and damping of the last step are not done yet.
     pending: bool,
+    /// Relaxation mode ([`crate::minimize::fire_simulation`]): a step
+    /// neither advances the protocol (the confinement and `time` stay put)
+    /// nor stops at a large displacement (a relaxation need not resolve
+    /// the dynamics; FIRE's restarts handle overshoot).
+    pub(crate) relaxing: bool,
 }
 
 impl Simulation {
@@ -383,6 +388,7 @@ impl Simulation {
             scratch: vec![[0.0; 4]; par::chunks_for(n)],
             scratch1: vec![0.0; par::chunks_for(n)],
             pending: false,
+            relaxing: false,
         };
         s.compute_forces();
         s
@@ -536,7 +542,7 @@ impl Simulation {
                 value: moved,
             });
         }
-        if moved > 0.1 * self.thickness {
+        if moved > 0.1 * self.thickness && !self.relaxing {
             self.compute_forces();
             let node = (0..n)
                 .max_by(|&a, &b| self.v[a].length_squared().total_cmp(&self.v[b].length_squared()))
@@ -548,7 +554,9 @@ impl Simulation {
                 frac: moved / self.thickness,
             });
         }
-        if let Some(c) = &mut self.confinement {
+        if !self.relaxing
+            && let Some(c) = &mut self.confinement
+        {
             c.advance(dt);
         }
         self.rotate(pending);
@@ -558,7 +566,9 @@ impl Simulation {
         // the velocities at the full step.
         self.pending = true;
         self.step += 1;
-        self.time += dt;
+        if !self.relaxing {
+            self.time += dt;
+        }
         Ok(())
     }
 

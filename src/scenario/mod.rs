@@ -11,7 +11,9 @@
 //!   increments and the sheet is relaxed to mechanical equilibrium after
 //!   each one by FIRE ([`crate::minimize::fire`]) or, for the d-cone, by
 //!   L-BFGS ([`relax_with`], [`crate::minimize::lbfgs`]) until the largest
-//!   force is below a tolerance, so there is no inertial error.
+//!   force is below a tolerance, so there is no inertial error; beam sheets
+//!   (positions and orientations) by the dynamical FIRE
+//!   ([`relax_beam`], [`crate::minimize::fire_simulation`]).
 
 pub mod dcone;
 pub mod ridge;
@@ -22,7 +24,7 @@ use crate::forces::ForceTerm;
 use crate::forces::rest_hinges::RestHinges;
 use crate::forces::seung::SeungSheet;
 use crate::forces::springs::Springs;
-use crate::minimize::{Fire, FireResult, Lbfgs, fire, lbfgs};
+use crate::minimize::{Fire, FireResult, Lbfgs, fire, fire_simulation, lbfgs};
 use crate::sim::Simulation;
 use crate::tools::Tools;
 use crate::topology::Topology;
@@ -213,8 +215,12 @@ pub fn tools_mut(sim: &mut Simulation) -> &mut Tools {
 /// Relax the sheet at the current protocol time to mechanical equilibrium
 /// by FIRE: stop when the largest force component is below `f_tol` (N).
 /// Velocities are zeroed; returns the FIRE result (iterations = force
-/// evaluations).
+/// evaluations). A beam sheet is relaxed by [`relax_beam`] (positions and
+/// rotations); a Seung sheet by [`crate::minimize::fire`] on the positions.
 pub fn relax(sim: &mut Simulation, f_tol: f64, max_iter: usize) -> FireResult {
+    if sim.beam.is_some() {
+        return relax_beam(sim, f_tol, max_iter);
+    }
     let m = sim.mass;
     let mut x = sim.x.clone();
     let mask = vec![DVec3::ONE; x.len()];
@@ -243,14 +249,38 @@ pub fn relax(sim: &mut Simulation, f_tol: f64, max_iter: usize) -> FireResult {
     }
 }
 
+/// Relax a beam sheet at the current protocol time by the dynamical FIRE
+/// ([`fire_simulation`]: the simulation's own integrator moves positions
+/// and orientations, FIRE mixes velocities and angular velocities). Stop
+/// when the largest force component is below `f_tol` (N) and the largest
+/// moment component below `f_tol · a` (N m, a the lattice constant: the
+/// moment of a couple of forces `f_tol` one lattice constant apart), or
+/// after `max_iter` steps. The time step starts at the simulation's and may
+/// grow to 1.8 times it (0.9 of the stability limit for the scenarios,
+/// which run at half of it), as in [`relax`]. Velocities are zeroed;
+/// `iterations` = force evaluations. Without a beam sheet the same
+/// algorithm relaxes the positions alone.
+pub fn relax_beam(sim: &mut Simulation, f_tol: f64, max_iter: usize) -> FireResult {
+    let a = sim.beam.as_ref().map_or(1.0, |b| b.sheet.params.lattice_constant);
+    let p = Fire {
+        dt: sim.dt,
+        dt_max: 1.8 * sim.dt,
+        f_tol,
+        max_iter,
+    };
+    fire_simulation(sim, p, f_tol * a)
+}
+
 /// Relax the sheet at the current protocol time to mechanical equilibrium
 /// by `method`: "fire" ([`relax`]) or "lbfgs" ([`crate::minimize::lbfgs`]
 /// on the total potential energy, elastic + tools + contacts, 20
 /// correction pairs, steps capped at `max_step` per node). Stop when the
 /// largest force component is below `f_tol` (N) or after `max_iter` force
 /// evaluations; velocities are zeroed; `iterations` = force evaluations.
+/// A beam sheet is always relaxed by [`relax_beam`] (L-BFGS here does not
+/// move the rotations).
 pub fn relax_with(sim: &mut Simulation, method: &str, f_tol: f64, max_iter: usize, max_step: f64) -> FireResult {
-    if method != "lbfgs" {
+    if method != "lbfgs" || sim.beam.is_some() {
         return relax(sim, f_tol, max_iter);
     }
     let mut x = sim.x.clone();

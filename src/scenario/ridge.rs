@@ -12,7 +12,8 @@
 //! The reported energy is the sheet's elastic energy minus that of the
 //! elements carried rigidly by the clamps (a constant of the set-up).
 //! Loading: quasi-static (the bend angle in `increments` steps, FIRE after
-//! each) and/or dynamic (the clamps turn at a constant rate over `ramp`
+//! each; for beam sheets the dynamical FIRE, which also turns the node
+//! orientations and, for a plastic sheet, yields along its path) and/or dynamic (the clamps turn at a constant rate over `ramp`
 //! bending times τ = X²/√(κ/ρh), then hold with damping until the
 //! energy has settled), which gives the inertial error of a finite rate
 //! and the ratio of force evaluations.
@@ -46,7 +47,8 @@ pub struct RidgeOptions {
     /// hinged side), 2 also holds the slope (a clamped side).
     pub clamp_columns: usize,
     /// Sheet model: "seung" (springs and hinges) or "beam" (the thesis'
-    /// beam elements, isotropic_plate section; dynamic loading only).
+    /// beam elements, isotropic_plate section; quasi-static loading relaxes
+    /// positions and rotations by the dynamical FIRE).
     pub model: String,
     /// Yield stress σ_y/Y of an elasto-plastic beam sheet (none: elastic).
     pub yield_stress: Option<f64>,
@@ -393,14 +395,7 @@ pub fn check(o: &RidgeOptions) -> Result<(), ScenarioError> {
                 return input("--yield-stress: plasticity needs --model beam (the Seung sheet is elastic)");
             }
         }
-        "beam" => {
-            if o.loading != "dynamic" {
-                return input(format!(
-                    "--model beam with --loading {}: beam sheets load dynamically only (--loading dynamic; the FIRE relaxation does not move the beam rotations)",
-                    o.loading
-                ));
-            }
-        }
+        "beam" => {}
         m => return input(format!("--model {m}: allowed are seung, beam")),
     }
     if let Some(s) = o.yield_stress
