@@ -94,6 +94,23 @@ pub fn fire(
     }
 }
 
+/// How a relaxation by [`fire_simulation`] treats a plastic beam sheet.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlasticUpdate {
+    /// Every step runs the return mapping from the state the previous step
+    /// left: the sheet yields along the (undamped, FIRE-mixed) relaxation
+    /// path, like the dynamics. After a load jump the transient overshoots
+    /// the equilibrium and yields where the equilibrium would not.
+    Path,
+    /// Every step's return mapping starts from the plastic state at the
+    /// start of the relaxation and is committed once, at the relaxed state
+    /// (backward Euler over the load increment, the incremental problem of
+    /// implicit finite elements: the beams' closest-point return makes the
+    /// forces the gradient of a convex incremental energy, so the result
+    /// does not depend on the relaxation path, only on the increments).
+    Increment,
+}
+
 /// Dynamical FIRE on a whole simulation: Bitzek et al.'s velocity mixing
 /// and restarts wrapped around the simulation's own integrator
 /// ([`Simulation::step`], which moves positions and, for a beam sheet, the
@@ -115,15 +132,15 @@ pub fn fire(
 /// `p.f_tol` (N, not divided by the mass as for [`fire`]) and the largest
 /// moment component below `m_tol` (N m). `p.dt` is the first time step.
 ///
-/// A plastic sheet yields along the relaxation path (each step runs the
-/// return mapping), so its plastic work is booked as in the dynamics; the
-/// kinetic energy FIRE removes (mixing, restarts, the final stop) is
-/// booked as dissipated. On return the velocities are zero, the time step,
-/// damping, bath and step counter are the caller's again and the forces
-/// are recomputed (plastic state frozen). `iterations` counts the steps
-/// (one force evaluation each); a non-finite state stops the run with a
-/// non-finite `energy` and `converged = false`.
-pub fn fire_simulation(sim: &mut Simulation, p: Fire, m_tol: f64) -> FireResult {
+/// A plastic beam sheet yields as `plastic` says ([`PlasticUpdate`]); its
+/// plastic work is booked in `plastic_work` and as dissipated, as in the
+/// dynamics. The kinetic energy FIRE removes (mixing, restarts, the final
+/// stop) is booked as dissipated. On return the velocities are zero, the
+/// time step, damping, bath and step counter are the caller's again and
+/// the forces are recomputed (plastic state then frozen). `iterations`
+/// counts the steps (one force evaluation each); a non-finite state stops
+/// the run with a non-finite `energy` and `converged = false`.
+pub fn fire_simulation(sim: &mut Simulation, p: Fire, m_tol: f64, plastic: PlasticUpdate) -> FireResult {
     let (n_min, f_inc, f_dec, a_start, f_a) = (5, 1.1, 0.5, 0.1, 0.99);
     sim.sync();
     let (dt0, damping0, step0) = (sim.dt, sim.damping, sim.step);
@@ -132,7 +149,27 @@ pub fn fire_simulation(sim: &mut Simulation, p: Fire, m_tol: f64) -> FireResult 
     sim.damping = 0.0;
     sim.relaxing = true;
     stop_all(sim);
-    sim.compute_forces();
+    // Increment: the committed plastic state (rest state, log, work) that
+    // every evaluation's return mapping starts from.
+    let committed = sim
+        .beam
+        .as_ref()
+        .filter(|b| plastic == PlasticUpdate::Increment && b.sheet.is_plastic())
+        .map(|b| (b.plastic_flat(), b.plastic_work, b.sheet.plastic_work));
+    let restore = |sim: &mut Simulation| {
+        if let (Some((flat, w, ws)), Some(b)) = (&committed, sim.beam.as_mut()) {
+            sim.dissipated -= b.plastic_work - w;
+            b.set_plastic_flat(flat);
+            b.plastic_work = *w;
+            b.sheet.plastic_work = *ws;
+        }
+    };
+    if committed.is_some() {
+        sim.compute_forces_updating();
+        restore(sim);
+    } else {
+        sim.compute_forces();
+    }
     let n = sim.nodes();
     let mut scratch = vec![[0.0; 3]; par::chunks_for(n)];
     let mut dt = p.dt;
@@ -175,6 +212,7 @@ pub fn fire_simulation(sim: &mut Simulation, p: Fire, m_tol: f64) -> FireResult 
             break;
         }
         sim.sync();
+        restore(sim);
     }
     sim.relaxing = false;
     sim.dt = dt0;
@@ -185,7 +223,12 @@ pub fn fire_simulation(sim: &mut Simulation, p: Fire, m_tol: f64) -> FireResult 
         b.damping_rates = r;
     }
     stop_all(sim);
-    sim.compute_forces();
+    if committed.is_some() && finite {
+        // Commit the return mapping of the relaxed state (same forces).
+        sim.compute_forces_updating();
+    } else {
+        sim.compute_forces();
+    }
     let (fmax, mmax) = largest_components(sim);
     out.converged &= finite;
     out.max_force = fmax;

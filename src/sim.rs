@@ -405,6 +405,14 @@ impl Simulation {
         self.accumulate_forces_with(None, false);
     }
 
+    /// Zero and recompute all forces at the current positions, running a
+    /// plastic beam sheet's return mapping as a time step does (its plastic
+    /// state moves and the plastic work is booked).
+    pub(crate) fn compute_forces_updating(&mut self) {
+        self.f.iter_mut().for_each(|v| *v = DVec3::ZERO);
+        self.accumulate_forces_with(None, true);
+    }
+
     /// Attach a beam sheet (rotational state at rest) and recompute the forces.
     pub fn set_beam(&mut self, beam: crate::forces::beam::BeamTerm) {
         assert_eq!(beam.q.len(), self.nodes());

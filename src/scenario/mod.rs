@@ -24,7 +24,7 @@ use crate::forces::ForceTerm;
 use crate::forces::rest_hinges::RestHinges;
 use crate::forces::seung::SeungSheet;
 use crate::forces::springs::Springs;
-use crate::minimize::{Fire, FireResult, Lbfgs, fire, fire_simulation, lbfgs};
+use crate::minimize::{Fire, FireResult, Lbfgs, PlasticUpdate, fire, fire_simulation, lbfgs};
 use crate::sim::Simulation;
 use crate::tools::Tools;
 use crate::topology::Topology;
@@ -268,7 +268,7 @@ pub fn relax_beam(sim: &mut Simulation, f_tol: f64, max_iter: usize) -> FireResu
         f_tol,
         max_iter,
     };
-    fire_simulation(sim, p, f_tol * a)
+    fire_simulation(sim, p, f_tol * a, PlasticUpdate::Increment)
 }
 
 /// Relax the sheet at the current protocol time to mechanical equilibrium
