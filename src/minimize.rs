@@ -258,7 +258,7 @@ fn largest_components(sim: &Simulation) -> (f64, f64) {
 
 /// [Σ F·v + M·ω, Σ m v² + I ω², Σ |F|²/m + |M|²/I], summed over fixed
 /// chunks (the same bits for any thread count).
-fn power_and_norms(sim: &Simulation, scratch: &mut [[f64; 3]]) -> [f64; 3] {
+pub(crate) fn power_and_norms(sim: &Simulation, scratch: &mut [[f64; 3]]) -> [f64; 3] {
     let (m, v, f) = (sim.mass, &sim.v, &sim.f);
     let rot = sim.beam.as_ref().map(|b| (b.inertia, &b.w, &b.m));
     par::chunked_reduce(
@@ -285,7 +285,7 @@ fn power_and_norms(sim: &Simulation, scratch: &mut [[f64; 3]]) -> [f64; 3] {
 
 /// FIRE's mixing v ← (1−α)v + α c F/m, ω ← (1−α)ω + α c M/I with
 /// c = |u|/|g| (see [`fire_simulation`]).
-fn mix_velocities(sim: &mut Simulation, alpha: f64, c: f64) {
+pub(crate) fn mix_velocities(sim: &mut Simulation, alpha: f64, c: f64) {
     let ct = alpha * c / sim.mass;
     for (v, f) in sim.v.iter_mut().zip(&sim.f) {
         *v = *v * (1.0 - alpha) + *f * ct;

@@ -398,6 +398,7 @@ mod tests {
     use crate::forces::fd;
     use crate::lattice::keyed_uniform;
     use crate::mesh::shells::{closed_box, closed_can};
+    use crate::tools::Clamp;
 
     fn shell_topology(m: &crate::mesh::Mesh) -> (Topology, Vec<DVec3>) {
         let x0: Vec<DVec3> = m.positions.iter().map(|p| DVec3::from_array(*p)).collect();
@@ -530,5 +531,199 @@ mod tests {
             r1.iterations
         );
         eprintln!("force evaluations: FIRE {}, L-BFGS {}", r1.iterations, r2.iterations);
+    }
+
+    /// A beam-element sheet (isotropic_plate section, ν = 1/3) with rest
+    /// shape `x0`, start `x` and optional tools, at half its stability limit.
+    fn beam_sim(topo: Topology, x0: Vec<DVec3>, x: Vec<DVec3>, lat: &Lattice, tools: Option<Tools>) -> Simulation {
+        use crate::forces::beam::{BeamTerm, params, section_by_name};
+        let (a, h) = (lat.lattice_constant, lat.thickness);
+        let sec = section_by_name("isotropic_plate", a, h).unwrap();
+        let p = params(a, h, lat.youngs_modulus, 1.0 / 3.0, sec, None, lat.node_mass);
+        let beam = BeamTerm::new(&x0, &topo.triangles, &topo.edges, p);
+        let extra = tools.as_ref().map_or(0.0, |t| t.clamps.iter().map(|c| c.stiffness).fold(0.0, f64::max));
+        let wb = 2.0 / beam.stable_time_step();
+        let dt = 0.5 * 2.0 / (wb * wb + extra / lat.node_mass).sqrt();
+        let conf = tools.map(|t| Box::new(t) as Box<dyn Confinement>);
+        let mut sim = Simulation::new(topo, x0, x, lat.node_mass, dt, 0.0, h, Vec::new(), None, conf);
+        sim.set_beam(beam);
+        sim
+    }
+
+    fn largest(v: &[DVec3]) -> f64 {
+        v.iter().map(|a| a.abs().max_element()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn relax_beam_returns_a_randomly_deformed_beam_sheet_to_rest() {
+        // 37 nodes; positions and orientations perturbed at random.
+        let (a, h) = (0.2, 0.05);
+        let m = crate::lattice::generate(crate::lattice::Shape::Hexagon { diagonal: 1.2 }, a, 0.0);
+        let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
+        let lat = Lattice::new(1e9, h, 1000.0, a);
+        let x0 = m.reference.clone();
+        let x: Vec<DVec3> = x0
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let i = i as u64;
+                *p + DVec3::new(keyed_uniform(4, 0, i), keyed_uniform(4, 1, i), keyed_uniform(4, 2, i)) * (0.03 * a)
+            })
+            .collect();
+        let mut sim = beam_sim(topo, x0.clone(), x, &lat, None);
+        let b = sim.beam.as_mut().unwrap();
+        for (i, q) in b.q.iter_mut().enumerate() {
+            let i = i as u64;
+            let th = [keyed_uniform(5, 0, i), keyed_uniform(5, 1, i), keyed_uniform(5, 2, i)].map(|c| 0.05 * c);
+            *q = crate::beam::math::qmul(crate::beam::math::qexp(th), *q);
+        }
+        sim.compute_forces();
+        let e0 = sim.energies.potential();
+        let m0 = largest(&sim.beam.as_ref().unwrap().m);
+        let tol = 1e-9 * lat.hinge_constant / a;
+        let r = relax(&mut sim, tol, 200_000);
+        let (f, mo) = (largest(&sim.f), largest(&sim.beam.as_ref().unwrap().m));
+        let e = sim.energies.potential();
+        eprintln!(
+            "{} nodes: E {e0:.3e} -> {e:.3e} J, largest moment {m0:.3e} -> {mo:.3e} N m, force {f:.3e} N, {} force evaluations",
+            sim.nodes(),
+            r.iterations
+        );
+        assert!(sim.nodes() > 30 && sim.nodes() < 60, "{}", sim.nodes());
+        assert!(r.converged, "{r:?}");
+        assert!(f < tol && mo < tol * a, "force {f:e}, moment {mo:e}");
+        assert!(e < 1e-12 * e0, "E = {e:e} of {e0:e}");
+        // The rest state up to a rigid motion: every edge has its rest length.
+        let stretch = sim
+            .topo
+            .edges
+            .iter()
+            .map(|&[i, j]| {
+                let (i, j) = (i as usize, j as usize);
+                ((sim.x[i] - sim.x[j]).length() / (x0[i] - x0[j]).length() - 1.0).abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(stretch < 1e-9, "edge strain {stretch:e}");
+        assert!(sim.v.iter().all(|v| *v == DVec3::ZERO));
+        assert!(sim.beam.as_ref().unwrap().w.iter().all(|w| *w == DVec3::ZERO));
+        assert_eq!(sim.time, 0.0);
+    }
+
+    #[test]
+    fn fire_mixing_turns_velocities_and_angular_velocities_towards_forces_and_moments() {
+        // FIRE's mixing with α = 1 in the kinetic-energy metric: v ∥ F and
+        // ω ∥ M at every node, with the kinetic energy kept.
+        let (a, h) = (0.2, 0.05);
+        let m = crate::lattice::generate(crate::lattice::Shape::Hexagon { diagonal: 1.2 }, a, 0.0);
+        let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
+        let lat = Lattice::new(1e9, h, 1000.0, a);
+        let x0 = m.reference.clone();
+        let x: Vec<DVec3> = x0
+            .iter()
+            .enumerate()
+            .map(|(i, p)| *p + DVec3::new(keyed_uniform(6, 0, i as u64), 0.0, keyed_uniform(6, 2, i as u64)) * (0.03 * a))
+            .collect();
+        let mut sim = beam_sim(topo, x0, x, &lat, None);
+        let rnd = |s: u64, i: usize| {
+            let i = i as u64;
+            DVec3::new(keyed_uniform(s, 0, i), keyed_uniform(s, 1, i), keyed_uniform(s, 2, i))
+        };
+        for i in 0..sim.nodes() {
+            sim.v[i] = rnd(7, i);
+            sim.beam.as_mut().unwrap().w[i] = rnd(8, i) * 10.0;
+        }
+        let ke = sim.kinetic_energy();
+        let mut scratch = vec![[0.0; 3]; crate::par::chunks_for(sim.nodes())];
+        let [_, u2, g2] = crate::minimize::power_and_norms(&sim, &mut scratch);
+        assert!((u2 - 2.0 * ke).abs() < 1e-12 * u2);
+        crate::minimize::mix_velocities(&mut sim, 1.0, (u2 / g2).sqrt());
+        assert!((sim.kinetic_energy() - ke).abs() < 1e-12 * ke, "{} vs {ke}", sim.kinetic_energy());
+        let b = sim.beam.as_ref().unwrap();
+        for i in 0..sim.nodes() {
+            let (v, f, w, mo) = (sim.v[i], sim.f[i], b.w[i], b.m[i]);
+            assert!(v.cross(f).length() <= 1e-12 * v.length() * f.length(), "node {i}: v {v} F {f}");
+            assert!(w.cross(mo).length() <= 1e-12 * w.length() * mo.length(), "node {i}: ω {w} M {mo}");
+            assert!(v.dot(f) >= 0.0 && w.dot(mo) >= 0.0);
+        }
+    }
+
+    #[test]
+    fn relax_beam_finds_the_equilibrium_of_a_held_and_lifted_beam_strip() {
+        // A strip 8a × 3.5a (about 40 nodes): the left side held in place,
+        // the right side lifted by 0.4a and turned by 0.2 rad about x.
+        let (a, h) = (0.1, 0.02);
+        let m = crate::lattice::generate(
+            crate::lattice::Shape::Rectangle {
+                width: 8.0 * a,
+                height: 3.5 * a,
+            },
+            a,
+            0.0,
+        );
+        let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
+        let lat = Lattice::new(1e9, h, 1000.0, a);
+        let x0 = m.reference.clone();
+        let (lo, hi) = x0
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.x), h.max(p.x)));
+        let k = 10.0 * lat.spring_constant;
+        let clamp = |name: &str, nodes: Vec<u32>, velocity: DVec3, omega: f64| Clamp {
+            name: name.into(),
+            anchors: nodes.iter().map(|&i| x0[i as usize]).collect(),
+            nodes,
+            center: DVec3::new(hi, 0.0, 0.0),
+            axis: DVec3::X,
+            omega,
+            velocity,
+            stop_time: 1.0,
+            stiffness: k,
+        };
+        let side = |left: bool| -> Vec<u32> {
+            (0..x0.len() as u32)
+                .filter(|&i| {
+                    let x = x0[i as usize].x;
+                    if left { x < lo + 0.6 * a } else { x > hi - 0.6 * a }
+                })
+                .collect()
+        };
+        let held = Tools::new(
+            vec![],
+            vec![
+                clamp("left", side(true), DVec3::ZERO, 0.0),
+                clamp("right", side(false), DVec3::new(0.0, 0.0, 0.4 * a), 0.2),
+            ],
+            h,
+            x0.len(),
+        );
+        let mut sim = beam_sim(topo, x0.clone(), x0.clone(), &lat, Some(held));
+        assert!(sim.nodes() > 30 && sim.nodes() < 60, "{}", sim.nodes());
+        tools_mut(&mut sim).set_time(1.0);
+        sim.time = 1.0;
+        let tol = 1e-8 * lat.hinge_constant / a;
+        let r = relax(&mut sim, tol, 200_000);
+        let (f, mo) = (largest(&sim.f), largest(&sim.beam.as_ref().unwrap().m));
+        let e = sim.energies.stretching + sim.energies.bending;
+        let loads = tools(&sim).loads();
+        let (fl, fr) = (loads[0].force, loads[1].force);
+        eprintln!(
+            "held strip: E {e:.4e} J, residual force {f:.2e} N, moment {mo:.2e} N m, clamp forces {fl} / {fr} N, {} force evaluations",
+            r.iterations
+        );
+        assert!(r.converged, "{r:?}");
+        assert!(f < tol && mo < tol * a, "force {f:e}, moment {mo:e}");
+        // Deformed, and in equilibrium: the two clamps carry opposite loads.
+        assert!(e > 0.0 && fr.z.abs() > 1e3 * tol, "E {e}, lift force {}", fr.z);
+        assert!((fl + fr).length() < 1e-6 * fr.length(), "{fl} + {fr}");
+        assert_eq!(tools(&sim).time, 1.0, "the protocol must not advance");
+        // A local minimum: a small random kick of positions and rotations
+        // only raises the energy.
+        let e_all = sim.energies.potential();
+        let mut kicked = sim.x.clone();
+        for (i, p) in kicked.iter_mut().enumerate() {
+            p.z += 1e-4 * a * keyed_uniform(9, 0, i as u64);
+        }
+        sim.x = kicked;
+        sim.compute_forces();
+        assert!(sim.energies.potential() > e_all, "{} vs {e_all}", sim.energies.potential());
     }
 }
