@@ -195,6 +195,40 @@ fn beam_ridges_elastic_and_elasto_plastic() {
 }
 
 #[test]
+fn beam_ridge_quasi_static_and_dynamic_loading_give_the_same_energy() {
+    // The dynamical FIRE relaxes positions and rotations: the quasi-static
+    // beam ridge matches the slowly loaded one, with the same bits on one
+    // and two threads.
+    let o = RidgeOptions {
+        model: "beam".into(),
+        ..tiny_ridge()
+    };
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| ridge::run_quasi_static(50.0, &o).unwrap().1)
+    };
+    let (qs, qs2) = (run(1), run(2));
+    assert_eq!(qs.energy.to_bits(), qs2.energy.to_bits());
+    assert_eq!(qs.force_evaluations, qs2.force_evaluations);
+    let (_, dy) = ridge::run_dynamic(50.0, &o).unwrap();
+    let ratio = dy.energy / qs.energy;
+    eprintln!(
+        "beam ridge X/h = 50, 16 lattice constants: E/κ quasi-static {:.5}, dynamic {:.5} (ratio {ratio:.5}); \
+         force evaluations {} vs {} (dynamic / quasi-static {:.2})",
+        qs.energy_over_kappa,
+        dy.energy_over_kappa,
+        qs.force_evaluations,
+        dy.force_evaluations,
+        dy.force_evaluations as f64 / qs.force_evaluations as f64
+    );
+    assert!((ratio - 1.0).abs() < 0.02, "dynamic / quasi-static = {ratio}");
+    assert!(qs.residual < o.tolerance, "{}", qs.residual);
+    assert_eq!(qs.plastic_work, 0.0);
+    assert!(qs.bending_over_stretching > 3.0 && qs.sag > 0.0 && qs.sag < 0.1, "{qs:?}");
+    assert!((qs.sag / dy.sag - 1.0).abs() < 0.02, "sag {} vs {}", qs.sag, dy.sag);
+}
+
+#[test]
 fn ridge_energy_grows_with_length_and_is_the_same_on_one_and_two_threads() {
     let o = tiny_ridge();
     let run = |threads: usize, ratio: f64| {
@@ -235,7 +269,10 @@ fn scenario_cli_writes_its_files_and_refuses_bad_input_with_status_2() {
         (vec!["scenario", "ridge", "--nodes", "3"], "--nodes"),
         (vec!["scenario", "ridge", "--loading", "fast"], "--loading"),
         (vec!["scenario", "ridge", "--ratios", "2"], "--ratios"),
-        (vec!["scenario", "ridge", "--model", "beam"], "--model beam"),
+        (
+            vec!["scenario", "ridge", "--model", "beam", "--increments", "0"],
+            "--increments 0",
+        ),
         (vec!["scenario", "ridge", "--model", "shell"], "--model shell"),
         (vec!["scenario", "ridge", "--yield-stress", "0.01"], "--yield-stress"),
         (
