@@ -536,12 +536,27 @@ mod tests {
     /// A beam-element sheet (isotropic_plate section, ν = 1/3) with rest
     /// shape `x0`, start `x` and optional tools, at half its stability limit.
     fn beam_sim(topo: Topology, x0: Vec<DVec3>, x: Vec<DVec3>, lat: &Lattice, tools: Option<Tools>) -> Simulation {
+        plastic_beam_sim(topo, x0, x, lat, tools, None)
+    }
+
+    /// [`beam_sim`] with yield stress σ_y/Y = `yield_stress` (None: elastic).
+    fn plastic_beam_sim(
+        topo: Topology,
+        x0: Vec<DVec3>,
+        x: Vec<DVec3>,
+        lat: &Lattice,
+        tools: Option<Tools>,
+        yield_stress: Option<f64>,
+    ) -> Simulation {
         use crate::forces::beam::{BeamTerm, params, section_by_name};
         let (a, h) = (lat.lattice_constant, lat.thickness);
         let sec = section_by_name("isotropic_plate", a, h).unwrap();
-        let p = params(a, h, lat.youngs_modulus, 1.0 / 3.0, sec, None, lat.node_mass);
+        let ys = yield_stress.map(|s| s * lat.youngs_modulus);
+        let p = params(a, h, lat.youngs_modulus, 1.0 / 3.0, sec, ys, lat.node_mass);
         let beam = BeamTerm::new(&x0, &topo.triangles, &topo.edges, p);
-        let extra = tools.as_ref().map_or(0.0, |t| t.clamps.iter().map(|c| c.stiffness).fold(0.0, f64::max));
+        let extra = tools
+            .as_ref()
+            .map_or(0.0, |t| t.clamps.iter().map(|c| c.stiffness).fold(0.0, f64::max));
         let wb = 2.0 / beam.stable_time_step();
         let dt = 0.5 * 2.0 / (wb * wb + extra / lat.node_mass).sqrt();
         let conf = tools.map(|t| Box::new(t) as Box<dyn Confinement>);
@@ -621,7 +636,9 @@ mod tests {
         let x: Vec<DVec3> = x0
             .iter()
             .enumerate()
-            .map(|(i, p)| *p + DVec3::new(keyed_uniform(6, 0, i as u64), 0.0, keyed_uniform(6, 2, i as u64)) * (0.03 * a))
+            .map(|(i, p)| {
+                *p + DVec3::new(keyed_uniform(6, 0, i as u64), 0.0, keyed_uniform(6, 2, i as u64)) * (0.03 * a)
+            })
             .collect();
         let mut sim = beam_sim(topo, x0, x, &lat, None);
         let rnd = |s: u64, i: usize| {
@@ -637,20 +654,30 @@ mod tests {
         let [_, u2, g2] = crate::minimize::power_and_norms(&sim, &mut scratch);
         assert!((u2 - 2.0 * ke).abs() < 1e-12 * u2);
         crate::minimize::mix_velocities(&mut sim, 1.0, (u2 / g2).sqrt());
-        assert!((sim.kinetic_energy() - ke).abs() < 1e-12 * ke, "{} vs {ke}", sim.kinetic_energy());
+        assert!(
+            (sim.kinetic_energy() - ke).abs() < 1e-12 * ke,
+            "{} vs {ke}",
+            sim.kinetic_energy()
+        );
         let b = sim.beam.as_ref().unwrap();
         for i in 0..sim.nodes() {
             let (v, f, w, mo) = (sim.v[i], sim.f[i], b.w[i], b.m[i]);
-            assert!(v.cross(f).length() <= 1e-12 * v.length() * f.length(), "node {i}: v {v} F {f}");
-            assert!(w.cross(mo).length() <= 1e-12 * w.length() * mo.length(), "node {i}: ω {w} M {mo}");
+            assert!(
+                v.cross(f).length() <= 1e-12 * v.length() * f.length(),
+                "node {i}: v {v} F {f}"
+            );
+            assert!(
+                w.cross(mo).length() <= 1e-12 * w.length() * mo.length(),
+                "node {i}: ω {w} M {mo}"
+            );
             assert!(v.dot(f) >= 0.0 && w.dot(mo) >= 0.0);
         }
     }
 
-    #[test]
-    fn relax_beam_finds_the_equilibrium_of_a_held_and_lifted_beam_strip() {
-        // A strip 8a × 3.5a (about 40 nodes): the left side held in place,
-        // the right side lifted by 0.4a and turned by 0.2 rad about x.
+    /// A strip 8a × 3.5a (about 40 nodes) of beams: the left side held in
+    /// place, the right side lifted by 0.4a and turned by 0.2 rad about x
+    /// (protocol time 1 s, set).
+    fn held_strip(yield_stress: Option<f64>) -> (Simulation, Lattice) {
         let (a, h) = (0.1, 0.02);
         let m = crate::lattice::generate(
             crate::lattice::Shape::Rectangle {
@@ -695,10 +722,17 @@ mod tests {
             h,
             x0.len(),
         );
-        let mut sim = beam_sim(topo, x0.clone(), x0.clone(), &lat, Some(held));
+        let mut sim = plastic_beam_sim(topo, x0.clone(), x0.clone(), &lat, Some(held), yield_stress);
         assert!(sim.nodes() > 30 && sim.nodes() < 60, "{}", sim.nodes());
         tools_mut(&mut sim).set_time(1.0);
         sim.time = 1.0;
+        (sim, lat)
+    }
+
+    #[test]
+    fn relax_beam_finds_the_equilibrium_of_a_held_and_lifted_beam_strip() {
+        let (mut sim, lat) = held_strip(None);
+        let a = lat.lattice_constant;
         let tol = 1e-8 * lat.hinge_constant / a;
         let r = relax(&mut sim, tol, 200_000);
         let (f, mo) = (largest(&sim.f), largest(&sim.beam.as_ref().unwrap().m));
@@ -724,6 +758,56 @@ mod tests {
         }
         sim.x = kicked;
         sim.compute_forces();
-        assert!(sim.energies.potential() > e_all, "{} vs {e_all}", sim.energies.potential());
+        assert!(
+            sim.energies.potential() > e_all,
+            "{} vs {e_all}",
+            sim.energies.potential()
+        );
+    }
+
+    #[test]
+    fn a_plastic_increment_relaxed_by_two_fire_paths_commits_the_same_plastic_state() {
+        // The held strip with σ_y/Y = 0.002 yields. PlasticUpdate::Increment
+        // returns from the committed state, so two relaxations that take
+        // different paths (first time steps 1 and 0.2 of the MD step) end in
+        // the same plastic state; yielding along the path (Path) does not.
+        use crate::minimize::{Fire, PlasticUpdate, fire_simulation};
+        let run = |mode: PlasticUpdate, dt_factor: f64| {
+            let (mut sim, lat) = held_strip(Some(0.002));
+            let tol = 1e-8 * lat.hinge_constant / lat.lattice_constant;
+            let p = Fire {
+                dt: dt_factor * sim.dt,
+                dt_max: 1.8 * sim.dt,
+                f_tol: tol,
+                max_iter: 200_000,
+            };
+            let r = fire_simulation(&mut sim, p, tol * lat.lattice_constant, mode);
+            assert!(r.converged, "{mode:?} {dt_factor}: {r:?}");
+            let b = sim.beam.as_ref().unwrap();
+            // The relaxed state's forces (frozen plastic state) are balanced.
+            assert!(largest(&sim.f) < tol && largest(&b.m) < tol * lat.lattice_constant);
+            (
+                b.plastic_work,
+                sim.energies.stretching + sim.energies.bending,
+                sim.dissipated,
+            )
+        };
+        let (w1, e1, d1) = run(PlasticUpdate::Increment, 1.0);
+        let (w2, e2, _) = run(PlasticUpdate::Increment, 0.2);
+        let (p1, _, _) = run(PlasticUpdate::Path, 1.0);
+        let (p2, _, _) = run(PlasticUpdate::Path, 0.2);
+        eprintln!(
+            "plastic work: increment {w1:.6e} / {w2:.6e} J, path {p1:.6e} / {p2:.6e} J; stored {e1:.6e} / {e2:.6e} J"
+        );
+        assert!(w1 > 1e-3 * e1, "the strip must yield: W_pl {w1:e}, E {e1:e}");
+        assert!(
+            (w1 - w2).abs() < 1e-6 * w1 && (e1 - e2).abs() < 1e-6 * e1,
+            "{w1} {w2} {e1} {e2}"
+        );
+        // The plastic work is booked as dissipated (with the kinetic energy
+        // FIRE removed).
+        assert!(d1 >= w1, "dissipated {d1} vs W_pl {w1}");
+        assert!((p1 - p2).abs() > 1e-3 * p1, "path mode: {p1} vs {p2}");
+        assert!(p1 > w1 && p2 > w1, "overshoot yields more: {p1} {p2} vs {w1}");
     }
 }
