@@ -209,6 +209,7 @@ pub fn fire_simulation(sim: &mut Simulation, p: Fire, m_tol: f64, plastic: Plast
         if sim.step().is_err() {
             finite = false;
             out.iterations = it + 1;
+            restore(sim);
             break;
         }
         sim.sync();

@@ -316,7 +316,10 @@ pub struct QsState {
 }
 
 /// Quasi-static loading: set the protocol time to each of `times` in turn
-/// and relax; `observe` sees the relaxed simulation after each increment.
+/// and relax ([`relax`]: FIRE on the positions of a Seung sheet, the
+/// dynamical FIRE on the positions and rotations of a beam sheet, whose
+/// plastic state is committed once per increment); `observe` sees the
+/// relaxed simulation after each increment.
 pub fn quasi_static(
     sim: &mut Simulation,
     times: &[f64],
