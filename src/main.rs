@@ -209,7 +209,7 @@ enum ScenarioCmd {
         /// Quasi-static increments of the bend angle.
         #[arg(long, default_value_t = 8)]
         increments: usize,
-        /// Relaxation force tolerance in units of K/a.
+        /// Relaxation force tolerance in units of K/a (beam sheets: moments also below it times a).
         #[arg(long, default_value_t = 1e-5, allow_negative_numbers = true)]
         tolerance: f64,
         /// Dynamic loading: ramp time in bending times τ = X²/√(κ/ρh).

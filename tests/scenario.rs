@@ -224,7 +224,10 @@ fn beam_ridge_quasi_static_and_dynamic_loading_give_the_same_energy() {
     assert!((ratio - 1.0).abs() < 0.02, "dynamic / quasi-static = {ratio}");
     assert!(qs.residual < o.tolerance, "{}", qs.residual);
     assert_eq!(qs.plastic_work, 0.0);
-    assert!(qs.bending_over_stretching > 3.0 && qs.sag > 0.0 && qs.sag < 0.1, "{qs:?}");
+    assert!(
+        qs.bending_over_stretching > 3.0 && qs.sag > 0.0 && qs.sag < 0.1,
+        "{qs:?}"
+    );
     assert!((qs.sag / dy.sag - 1.0).abs() < 0.02, "sag {} vs {}", qs.sag, dy.sag);
 }
 

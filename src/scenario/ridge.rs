@@ -37,7 +37,8 @@ pub struct RidgeOptions {
     pub loading: String,
     /// Quasi-static increments of the bend angle.
     pub increments: usize,
-    /// Force tolerance of the relaxation, in units of K/a.
+    /// Force tolerance of the relaxation, in units of K/a (a beam sheet's
+    /// moments must also be below it times a, see [`super::relax_beam`]).
     pub tolerance: f64,
     /// Dynamic: ramp time in bending times τ.
     pub ramp: f64,
