@@ -212,7 +212,7 @@ enum ScenarioCmd {
         /// Quasi-static increments of the bend angle.
         #[arg(long, default_value_t = 8)]
         increments: usize,
-        /// Relaxation force tolerance in units of K/a.
+        /// Relaxation force tolerance in units of K/a (beam sheets: moments also below it times a).
         #[arg(long, default_value_t = 1e-5, allow_negative_numbers = true)]
         tolerance: f64,
         /// Dynamic loading: ramp time in bending times τ = X²/√(κ/ρh).
@@ -224,7 +224,7 @@ enum ScenarioCmd {
         /// Held node columns at each side: 1 = hinged sides, 2 = clamped sides.
         #[arg(long, default_value_t = 2)]
         clamp_columns: usize,
-        /// Sheet model: seung (springs and hinges) or beam (beam elements; dynamic loading only).
+        /// Sheet model: seung (springs and hinges) or beam (beam elements; quasi-static or dynamic loading).
         #[arg(long, default_value = "seung")]
         model: String,
         /// Elasto-plastic beam sheet: yield stress σ_y/Y (the thesis' fig. 4.1 uses 0.01).

@@ -11,7 +11,9 @@
 //!   increments and the sheet is relaxed to mechanical equilibrium after
 //!   each one by FIRE ([`crate::minimize::fire`]) or, for the d-cone, by
 //!   L-BFGS ([`relax_with`], [`crate::minimize::lbfgs`]) until the largest
-//!   force is below a tolerance, so there is no inertial error.
+//!   force is below a tolerance, so there is no inertial error; beam sheets
+//!   (positions and orientations) by the dynamical FIRE
+//!   ([`relax_beam`], [`crate::minimize::fire_simulation`]).
 
 pub mod dcone;
 pub mod ridge;
@@ -22,7 +24,7 @@ use crate::forces::ForceTerm;
 use crate::forces::rest_hinges::RestHinges;
 use crate::forces::seung::SeungSheet;
 use crate::forces::springs::Springs;
-use crate::minimize::{Fire, FireResult, Lbfgs, fire, lbfgs};
+use crate::minimize::{Fire, FireResult, Lbfgs, PlasticUpdate, fire, fire_simulation, lbfgs};
 use crate::sim::Simulation;
 use crate::tools::Tools;
 use crate::topology::Topology;
@@ -173,8 +175,12 @@ pub fn tools_mut(sim: &mut Simulation) -> &mut Tools {
 /// Relax the sheet at the current protocol time to mechanical equilibrium
 /// by FIRE: stop when the largest force component is below `f_tol` (N).
 /// Velocities are zeroed; returns the FIRE result (iterations = force
-/// evaluations).
+/// evaluations). A beam sheet is relaxed by [`relax_beam`] (positions and
+/// rotations); a Seung sheet by [`crate::minimize::fire`] on the positions.
 pub fn relax(sim: &mut Simulation, f_tol: f64, max_iter: usize) -> FireResult {
+    if sim.beam.is_some() {
+        return relax_beam(sim, f_tol, max_iter);
+    }
     let m = sim.mass;
     let mut x = sim.x.clone();
     let mask = vec![DVec3::ONE; x.len()];
@@ -203,14 +209,38 @@ pub fn relax(sim: &mut Simulation, f_tol: f64, max_iter: usize) -> FireResult {
     }
 }
 
+/// Relax a beam sheet at the current protocol time by the dynamical FIRE
+/// ([`fire_simulation`]: the simulation's own integrator moves positions
+/// and orientations, FIRE mixes velocities and angular velocities). Stop
+/// when the largest force component is below `f_tol` (N) and the largest
+/// moment component below `f_tol · a` (N m, a the lattice constant: the
+/// moment of a couple of forces `f_tol` one lattice constant apart), or
+/// after `max_iter` steps. The time step starts at the simulation's and may
+/// grow to 1.8 times it (0.9 of the stability limit for the scenarios,
+/// which run at half of it), as in [`relax`]. Velocities are zeroed;
+/// `iterations` = force evaluations. Without a beam sheet the same
+/// algorithm relaxes the positions alone.
+pub fn relax_beam(sim: &mut Simulation, f_tol: f64, max_iter: usize) -> FireResult {
+    let a = sim.beam.as_ref().map_or(1.0, |b| b.sheet.params.lattice_constant);
+    let p = Fire {
+        dt: sim.dt,
+        dt_max: 1.8 * sim.dt,
+        f_tol,
+        max_iter,
+    };
+    fire_simulation(sim, p, f_tol * a, PlasticUpdate::Increment)
+}
+
 /// Relax the sheet at the current protocol time to mechanical equilibrium
 /// by `method`: "fire" ([`relax`]) or "lbfgs" ([`crate::minimize::lbfgs`]
 /// on the total potential energy, elastic + tools + contacts, 20
 /// correction pairs, steps capped at `max_step` per node). Stop when the
 /// largest force component is below `f_tol` (N) or after `max_iter` force
 /// evaluations; velocities are zeroed; `iterations` = force evaluations.
+/// A beam sheet is always relaxed by [`relax_beam`] (L-BFGS here does not
+/// move the rotations).
 pub fn relax_with(sim: &mut Simulation, method: &str, f_tol: f64, max_iter: usize, max_step: f64) -> FireResult {
-    if method != "lbfgs" {
+    if method != "lbfgs" || sim.beam.is_some() {
         return relax(sim, f_tol, max_iter);
     }
     let mut x = sim.x.clone();
@@ -246,7 +276,10 @@ pub struct QsState {
 }
 
 /// Quasi-static loading: set the protocol time to each of `times` in turn
-/// and relax; `observe` sees the relaxed simulation after each increment.
+/// and relax ([`relax`]: FIRE on the positions of a Seung sheet, the
+/// dynamical FIRE on the positions and rotations of a beam sheet, whose
+/// plastic state is committed once per increment); `observe` sees the
+/// relaxed simulation after each increment.
 pub fn quasi_static(
     sim: &mut Simulation,
     times: &[f64],
@@ -328,6 +361,7 @@ mod tests {
     use crate::forces::fd;
     use crate::lattice::keyed_uniform;
     use crate::mesh::shells::{closed_box, closed_can};
+    use crate::tools::Clamp;
 
     fn shell_topology(m: &crate::mesh::Mesh) -> (Topology, Vec<DVec3>) {
         let x0: Vec<DVec3> = m.positions.iter().map(|p| DVec3::from_array(*p)).collect();
@@ -460,5 +494,283 @@ mod tests {
             r1.iterations
         );
         eprintln!("force evaluations: FIRE {}, L-BFGS {}", r1.iterations, r2.iterations);
+    }
+
+    /// A beam-element sheet (isotropic_plate section, ν = 1/3) with rest
+    /// shape `x0`, start `x` and optional tools, at half its stability limit.
+    fn beam_sim(topo: Topology, x0: Vec<DVec3>, x: Vec<DVec3>, lat: &Lattice, tools: Option<Tools>) -> Simulation {
+        plastic_beam_sim(topo, x0, x, lat, tools, None)
+    }
+
+    /// [`beam_sim`] with yield stress σ_y/Y = `yield_stress` (None: elastic).
+    fn plastic_beam_sim(
+        topo: Topology,
+        x0: Vec<DVec3>,
+        x: Vec<DVec3>,
+        lat: &Lattice,
+        tools: Option<Tools>,
+        yield_stress: Option<f64>,
+    ) -> Simulation {
+        use crate::forces::beam::{BeamTerm, params, section_by_name};
+        let (a, h) = (lat.lattice_constant, lat.thickness);
+        let sec = section_by_name("isotropic_plate", a, h).unwrap();
+        let ys = yield_stress.map(|s| s * lat.youngs_modulus);
+        let p = params(a, h, lat.youngs_modulus, 1.0 / 3.0, sec, ys, lat.node_mass);
+        let beam = BeamTerm::new(&x0, &topo.triangles, &topo.edges, p);
+        let extra = tools
+            .as_ref()
+            .map_or(0.0, |t| t.clamps.iter().map(|c| c.stiffness).fold(0.0, f64::max));
+        let wb = 2.0 / beam.stable_time_step();
+        let dt = 0.5 * 2.0 / (wb * wb + extra / lat.node_mass).sqrt();
+        let conf = tools.map(|t| Box::new(t) as Box<dyn Confinement>);
+        let mut sim = Simulation::new(topo, x0, x, lat.node_mass, dt, 0.0, h, Vec::new(), None, conf);
+        sim.set_beam(beam);
+        sim
+    }
+
+    fn largest(v: &[DVec3]) -> f64 {
+        v.iter().map(|a| a.abs().max_element()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn relax_beam_returns_a_randomly_deformed_beam_sheet_to_rest() {
+        // 37 nodes; positions and orientations perturbed at random.
+        let (a, h) = (0.2, 0.05);
+        let m = crate::lattice::generate(crate::lattice::Shape::Hexagon { diagonal: 1.2 }, a, 0.0);
+        let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
+        let lat = Lattice::new(1e9, h, 1000.0, a);
+        let x0 = m.reference.clone();
+        let x: Vec<DVec3> = x0
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let i = i as u64;
+                *p + DVec3::new(keyed_uniform(4, 0, i), keyed_uniform(4, 1, i), keyed_uniform(4, 2, i)) * (0.03 * a)
+            })
+            .collect();
+        let mut sim = beam_sim(topo, x0.clone(), x, &lat, None);
+        let b = sim.beam.as_mut().unwrap();
+        for (i, q) in b.q.iter_mut().enumerate() {
+            let i = i as u64;
+            let th = [keyed_uniform(5, 0, i), keyed_uniform(5, 1, i), keyed_uniform(5, 2, i)].map(|c| 0.05 * c);
+            *q = crate::beam::math::qmul(crate::beam::math::qexp(th), *q);
+        }
+        sim.compute_forces();
+        let e0 = sim.energies.potential();
+        let m0 = largest(&sim.beam.as_ref().unwrap().m);
+        let tol = 1e-9 * lat.hinge_constant / a;
+        let r = relax(&mut sim, tol, 200_000);
+        let (f, mo) = (largest(&sim.f), largest(&sim.beam.as_ref().unwrap().m));
+        let e = sim.energies.potential();
+        eprintln!(
+            "{} nodes: E {e0:.3e} -> {e:.3e} J, largest moment {m0:.3e} -> {mo:.3e} N m, force {f:.3e} N, {} force evaluations",
+            sim.nodes(),
+            r.iterations
+        );
+        assert!(sim.nodes() > 30 && sim.nodes() < 60, "{}", sim.nodes());
+        assert!(r.converged, "{r:?}");
+        assert!(f < tol && mo < tol * a, "force {f:e}, moment {mo:e}");
+        assert!(e < 1e-12 * e0, "E = {e:e} of {e0:e}");
+        // The rest state up to a rigid motion: every edge has its rest length.
+        let stretch = sim
+            .topo
+            .edges
+            .iter()
+            .map(|&[i, j]| {
+                let (i, j) = (i as usize, j as usize);
+                ((sim.x[i] - sim.x[j]).length() / (x0[i] - x0[j]).length() - 1.0).abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(stretch < 1e-9, "edge strain {stretch:e}");
+        assert!(sim.v.iter().all(|v| *v == DVec3::ZERO));
+        assert!(sim.beam.as_ref().unwrap().w.iter().all(|w| *w == DVec3::ZERO));
+        assert_eq!(sim.time, 0.0);
+    }
+
+    #[test]
+    fn fire_mixing_turns_velocities_and_angular_velocities_towards_forces_and_moments() {
+        // FIRE's mixing with α = 1 in the kinetic-energy metric: v ∥ F and
+        // ω ∥ M at every node, with the kinetic energy kept.
+        let (a, h) = (0.2, 0.05);
+        let m = crate::lattice::generate(crate::lattice::Shape::Hexagon { diagonal: 1.2 }, a, 0.0);
+        let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
+        let lat = Lattice::new(1e9, h, 1000.0, a);
+        let x0 = m.reference.clone();
+        let x: Vec<DVec3> = x0
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                *p + DVec3::new(keyed_uniform(6, 0, i as u64), 0.0, keyed_uniform(6, 2, i as u64)) * (0.03 * a)
+            })
+            .collect();
+        let mut sim = beam_sim(topo, x0, x, &lat, None);
+        let rnd = |s: u64, i: usize| {
+            let i = i as u64;
+            DVec3::new(keyed_uniform(s, 0, i), keyed_uniform(s, 1, i), keyed_uniform(s, 2, i))
+        };
+        for i in 0..sim.nodes() {
+            sim.v[i] = rnd(7, i);
+            sim.beam.as_mut().unwrap().w[i] = rnd(8, i) * 10.0;
+        }
+        let ke = sim.kinetic_energy();
+        let mut scratch = vec![[0.0; 3]; crate::par::chunks_for(sim.nodes())];
+        let [_, u2, g2] = crate::minimize::power_and_norms(&sim, &mut scratch);
+        assert!((u2 - 2.0 * ke).abs() < 1e-12 * u2);
+        crate::minimize::mix_velocities(&mut sim, 1.0, (u2 / g2).sqrt());
+        assert!(
+            (sim.kinetic_energy() - ke).abs() < 1e-12 * ke,
+            "{} vs {ke}",
+            sim.kinetic_energy()
+        );
+        let b = sim.beam.as_ref().unwrap();
+        for i in 0..sim.nodes() {
+            let (v, f, w, mo) = (sim.v[i], sim.f[i], b.w[i], b.m[i]);
+            assert!(
+                v.cross(f).length() <= 1e-12 * v.length() * f.length(),
+                "node {i}: v {v} F {f}"
+            );
+            assert!(
+                w.cross(mo).length() <= 1e-12 * w.length() * mo.length(),
+                "node {i}: ω {w} M {mo}"
+            );
+            assert!(v.dot(f) >= 0.0 && w.dot(mo) >= 0.0);
+        }
+    }
+
+    /// A strip 8a × 3.5a (about 40 nodes) of beams: the left side held in
+    /// place, the right side lifted by 0.4a and turned by 0.2 rad about x
+    /// (protocol time 1 s, set).
+    fn held_strip(yield_stress: Option<f64>) -> (Simulation, Lattice) {
+        let (a, h) = (0.1, 0.02);
+        let m = crate::lattice::generate(
+            crate::lattice::Shape::Rectangle {
+                width: 8.0 * a,
+                height: 3.5 * a,
+            },
+            a,
+            0.0,
+        );
+        let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
+        let lat = Lattice::new(1e9, h, 1000.0, a);
+        let x0 = m.reference.clone();
+        let (lo, hi) = x0
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.x), h.max(p.x)));
+        let k = 10.0 * lat.spring_constant;
+        let clamp = |name: &str, nodes: Vec<u32>, velocity: DVec3, omega: f64| Clamp {
+            name: name.into(),
+            anchors: nodes.iter().map(|&i| x0[i as usize]).collect(),
+            nodes,
+            center: DVec3::new(hi, 0.0, 0.0),
+            axis: DVec3::X,
+            omega,
+            velocity,
+            stop_time: 1.0,
+            stiffness: k,
+        };
+        let side = |left: bool| -> Vec<u32> {
+            (0..x0.len() as u32)
+                .filter(|&i| {
+                    let x = x0[i as usize].x;
+                    if left { x < lo + 0.6 * a } else { x > hi - 0.6 * a }
+                })
+                .collect()
+        };
+        let held = Tools::new(
+            vec![],
+            vec![
+                clamp("left", side(true), DVec3::ZERO, 0.0),
+                clamp("right", side(false), DVec3::new(0.0, 0.0, 0.4 * a), 0.2),
+            ],
+            h,
+            x0.len(),
+        );
+        let mut sim = plastic_beam_sim(topo, x0.clone(), x0.clone(), &lat, Some(held), yield_stress);
+        assert!(sim.nodes() > 30 && sim.nodes() < 60, "{}", sim.nodes());
+        tools_mut(&mut sim).set_time(1.0);
+        sim.time = 1.0;
+        (sim, lat)
+    }
+
+    #[test]
+    fn relax_beam_finds_the_equilibrium_of_a_held_and_lifted_beam_strip() {
+        let (mut sim, lat) = held_strip(None);
+        let a = lat.lattice_constant;
+        let tol = 1e-8 * lat.hinge_constant / a;
+        let r = relax(&mut sim, tol, 200_000);
+        let (f, mo) = (largest(&sim.f), largest(&sim.beam.as_ref().unwrap().m));
+        let e = sim.energies.stretching + sim.energies.bending;
+        let loads = tools(&sim).loads();
+        let (fl, fr) = (loads[0].force, loads[1].force);
+        eprintln!(
+            "held strip: E {e:.4e} J, residual force {f:.2e} N, moment {mo:.2e} N m, clamp forces {fl} / {fr} N, {} force evaluations",
+            r.iterations
+        );
+        assert!(r.converged, "{r:?}");
+        assert!(f < tol && mo < tol * a, "force {f:e}, moment {mo:e}");
+        // Deformed, and in equilibrium: the two clamps carry opposite loads.
+        assert!(e > 0.0 && fr.z.abs() > 1e3 * tol, "E {e}, lift force {}", fr.z);
+        assert!((fl + fr).length() < 1e-6 * fr.length(), "{fl} + {fr}");
+        assert_eq!(tools(&sim).time, 1.0, "the protocol must not advance");
+        // A local minimum: a small random kick of positions and rotations
+        // only raises the energy.
+        let e_all = sim.energies.potential();
+        let mut kicked = sim.x.clone();
+        for (i, p) in kicked.iter_mut().enumerate() {
+            p.z += 1e-4 * a * keyed_uniform(9, 0, i as u64);
+        }
+        sim.x = kicked;
+        sim.compute_forces();
+        assert!(
+            sim.energies.potential() > e_all,
+            "{} vs {e_all}",
+            sim.energies.potential()
+        );
+    }
+
+    #[test]
+    fn a_plastic_increment_relaxed_by_two_fire_paths_commits_the_same_plastic_state() {
+        // The held strip with σ_y/Y = 0.002 yields. PlasticUpdate::Increment
+        // returns from the committed state, so two relaxations that take
+        // different paths (first time steps 1 and 0.2 of the MD step) end in
+        // the same plastic state; yielding along the path (Path) does not.
+        use crate::minimize::{Fire, PlasticUpdate, fire_simulation};
+        let run = |mode: PlasticUpdate, dt_factor: f64| {
+            let (mut sim, lat) = held_strip(Some(0.002));
+            let tol = 1e-8 * lat.hinge_constant / lat.lattice_constant;
+            let p = Fire {
+                dt: dt_factor * sim.dt,
+                dt_max: 1.8 * sim.dt,
+                f_tol: tol,
+                max_iter: 200_000,
+            };
+            let r = fire_simulation(&mut sim, p, tol * lat.lattice_constant, mode);
+            assert!(r.converged, "{mode:?} {dt_factor}: {r:?}");
+            let b = sim.beam.as_ref().unwrap();
+            // The relaxed state's forces (frozen plastic state) are balanced.
+            assert!(largest(&sim.f) < tol && largest(&b.m) < tol * lat.lattice_constant);
+            (
+                b.plastic_work,
+                sim.energies.stretching + sim.energies.bending,
+                sim.dissipated,
+            )
+        };
+        let (w1, e1, d1) = run(PlasticUpdate::Increment, 1.0);
+        let (w2, e2, _) = run(PlasticUpdate::Increment, 0.2);
+        let (p1, _, _) = run(PlasticUpdate::Path, 1.0);
+        let (p2, _, _) = run(PlasticUpdate::Path, 0.2);
+        eprintln!(
+            "plastic work: increment {w1:.6e} / {w2:.6e} J, path {p1:.6e} / {p2:.6e} J; stored {e1:.6e} / {e2:.6e} J"
+        );
+        assert!(w1 > 1e-3 * e1, "the strip must yield: W_pl {w1:e}, E {e1:e}");
+        assert!(
+            (w1 - w2).abs() < 1e-6 * w1 && (e1 - e2).abs() < 1e-6 * e1,
+            "{w1} {w2} {e1} {e2}"
+        );
+        // The plastic work is booked as dissipated (with the kinetic energy
+        // FIRE removed).
+        assert!(d1 >= w1, "dissipated {d1} vs W_pl {w1}");
+        assert!((p1 - p2).abs() > 1e-3 * p1, "path mode: {p1} vs {p2}");
+        assert!(p1 > w1 && p2 > w1, "overshoot yields more: {p1} {p2} vs {w1}");
     }
 }
