@@ -30,11 +30,37 @@ pub enum RunError {
 
 static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
+/// Number of run loops that check [`STOP`] right now.
+static LISTENING: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Marks a run loop as checking [`STOP`] while it lives.
+struct Listening;
+
+impl Listening {
+    fn new() -> Self {
+        LISTENING.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        Listening
+    }
+}
+
+impl Drop for Listening {
+    fn drop(&mut self) {
+        LISTENING.fetch_sub(1, std::sync::atomic::Ordering::SeqCst);
+    }
+}
+
 /// Ask the running loop to stop cleanly after the current step (called from
 /// the SIGINT/SIGTERM handler): it writes a checkpoint, flushes its outputs
-/// and returns [`RunError::Interrupted`].
+/// and returns [`RunError::Interrupted`]. When no run loop is listening (a
+/// scenario, a rod or theory command, set-up between sweep members), or on
+/// a second request, the process exits at once with status 130; the files
+/// already written are whole (every file is written atomically).
 pub fn request_stop() {
-    STOP.store(true, std::sync::atomic::Ordering::SeqCst);
+    let listening = LISTENING.load(std::sync::atomic::Ordering::SeqCst) > 0;
+    if !listening || STOP.swap(true, std::sync::atomic::Ordering::SeqCst) {
+        eprintln!("interrupted");
+        std::process::exit(130);
+    }
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
@@ -647,6 +673,7 @@ fn drive(
     mut obs: Observer,
     opts: &RunOptions,
 ) -> Result<Summary, RunError> {
+    let _listening = Listening::new();
     let dir = obs.dir.clone();
     let stops = &cfg.confinement;
     let r_stop = d.final_radius;

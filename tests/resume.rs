@@ -237,3 +237,45 @@ fn unwritable_output_folder_and_bad_resumes_are_refused_with_status_2() {
     );
     let _ = std::fs::remove_dir_all(d);
 }
+
+#[test]
+fn a_signal_stops_a_scenario_at_once_with_status_130() {
+    // A scenario has no checkpointing time loop: SIGTERM/SIGINT must end it
+    // at once (it used to be swallowed by the run loop's handler).
+    for sig in [libc::SIGTERM, libc::SIGINT] {
+        let d = tmp("scenario-signal");
+        let mut child = bin()
+            .args([
+                "scenario",
+                "dcone",
+                "--eps",
+                "0.1,0.15,0.2,0.25",
+                "--threads",
+                "1",
+                "-o",
+            ])
+            .arg(&d)
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(800));
+        unsafe { libc::kill(child.id() as i32, sig) };
+        let t0 = Instant::now();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            if t0.elapsed() > Duration::from_secs(10) {
+                let _ = child.kill();
+                panic!("the scenario did not stop within 10 s of signal {sig}");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        assert_eq!(status.code(), Some(130), "signal {sig}");
+        // Nothing half-written: the folder holds no files yet (they are
+        // written at the end).
+        let left: Vec<_> = std::fs::read_dir(&d).map(|r| r.flatten().collect()).unwrap_or_default();
+        assert!(left.is_empty(), "{left:?}");
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
