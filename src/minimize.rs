@@ -27,6 +27,47 @@ pub struct FireResult {
     pub converged: bool,
 }
 
+/// FIRE's time-step and mixing schedule (Bitzek et al. 2006, their
+/// constants): after each step with power P = F·v, either mix the
+/// velocities with the returned α (P > 0; after 5 such steps Δt grows
+/// ×1.1 up to Δt_max and α shrinks ×0.99) or stop them (P ≤ 0: Δt halves,
+/// α back to 0.1).
+struct FireSchedule {
+    dt: f64,
+    dt_max: f64,
+    alpha: f64,
+    since_neg: usize,
+}
+
+impl FireSchedule {
+    fn new(dt: f64, dt_max: f64) -> Self {
+        FireSchedule {
+            dt,
+            dt_max,
+            alpha: 0.1,
+            since_neg: 0,
+        }
+    }
+
+    /// The mixing α for this step (None: stop all velocities).
+    fn after(&mut self, power: f64) -> Option<f64> {
+        if power > 0.0 {
+            let a = self.alpha;
+            self.since_neg += 1;
+            if self.since_neg > 5 {
+                self.dt = (self.dt * 1.1).min(self.dt_max);
+                self.alpha *= 0.99;
+            }
+            Some(a)
+        } else {
+            self.since_neg = 0;
+            self.dt *= 0.5;
+            self.alpha = 0.1;
+            None
+        }
+    }
+}
+
 /// Minimise the energy returned by `force(x, f)` (which must *set* `f` to
 /// −∇E and return E) over the degrees of freedom where `mask` is 1.
 pub fn fire(
@@ -38,10 +79,7 @@ pub fn fire(
     let n = x.len();
     let mut v = vec![DVec3::ZERO; n];
     let mut f = vec![DVec3::ZERO; n];
-    let (n_min, f_inc, f_dec, a_start, f_a) = (5, 1.1, 0.5, 0.1, 0.99);
-    let mut dt = p.dt;
-    let mut alpha = a_start;
-    let mut since_neg = 0;
+    let mut sched = FireSchedule::new(p.dt, p.dt_max);
     let mut e = force(x, &mut f);
     for (fi, m) in f.iter_mut().zip(mask) {
         *fi *= *m;
@@ -57,23 +95,16 @@ pub fn fire(
             };
         }
         let power: f64 = f.iter().zip(&v).map(|(a, b)| a.dot(*b)).sum();
-        if power > 0.0 {
+        if let Some(alpha) = sched.after(power) {
             let vn = v.iter().map(|v| v.length_squared()).sum::<f64>().sqrt();
             let fn_ = f.iter().map(|v| v.length_squared()).sum::<f64>().sqrt();
             for (vi, fi) in v.iter_mut().zip(&f) {
                 *vi = *vi * (1.0 - alpha) + *fi * (alpha * vn / fn_.max(1e-300));
             }
-            since_neg += 1;
-            if since_neg > n_min {
-                dt = (dt * f_inc).min(p.dt_max);
-                alpha *= f_a;
-            }
         } else {
-            since_neg = 0;
-            dt *= f_dec;
-            alpha = a_start;
             v.iter_mut().for_each(|vi| *vi = DVec3::ZERO);
         }
+        let dt = sched.dt;
         // Semi-implicit Euler (unit masses).
         for ((xi, vi), fi) in x.iter_mut().zip(v.iter_mut()).zip(&f) {
             *vi += *fi * dt;
@@ -141,7 +172,6 @@ pub enum PlasticUpdate {
 /// counts the steps (one force evaluation each); a non-finite state stops
 /// the run with a non-finite `energy` and `converged = false`.
 pub fn fire_simulation(sim: &mut Simulation, p: Fire, m_tol: f64, plastic: PlasticUpdate) -> FireResult {
-    let (n_min, f_inc, f_dec, a_start, f_a) = (5, 1.1, 0.5, 0.1, 0.99);
     sim.sync();
     let (dt0, damping0, step0) = (sim.dt, sim.damping, sim.step);
     let thermostat = sim.thermostat.take();
@@ -172,9 +202,7 @@ pub fn fire_simulation(sim: &mut Simulation, p: Fire, m_tol: f64, plastic: Plast
     }
     let n = sim.nodes();
     let mut scratch = vec![[0.0; 3]; par::chunks_for(n)];
-    let mut dt = p.dt;
-    let mut alpha = a_start;
-    let mut since_neg = 0;
+    let mut sched = FireSchedule::new(p.dt, p.dt_max);
     let mut out = FireResult {
         iterations: p.max_iter,
         max_force: f64::NAN,
@@ -190,22 +218,14 @@ pub fn fire_simulation(sim: &mut Simulation, p: Fire, m_tol: f64, plastic: Plast
             break;
         }
         let [power, u2, g2] = power_and_norms(sim, &mut scratch);
-        if power > 0.0 {
+        if let Some(alpha) = sched.after(power) {
             let ke = sim.kinetic_energy();
             mix_velocities(sim, alpha, (u2 / g2.max(1e-300)).sqrt());
             sim.dissipated += ke - sim.kinetic_energy();
-            since_neg += 1;
-            if since_neg > n_min {
-                dt = (dt * f_inc).min(p.dt_max);
-                alpha *= f_a;
-            }
         } else {
-            since_neg = 0;
-            dt *= f_dec;
-            alpha = a_start;
             stop_all(sim);
         }
-        sim.dt = dt;
+        sim.dt = sched.dt;
         if sim.step().is_err() {
             finite = false;
             out.iterations = it + 1;
