@@ -532,22 +532,37 @@ mod tests {
         v.iter().map(|a| a.abs().max_element()).fold(0.0, f64::max)
     }
 
-    #[test]
-    fn relax_beam_returns_a_randomly_deformed_beam_sheet_to_rest() {
-        // 37 nodes; positions and orientations perturbed at random.
+    /// A 37-node hexagonal beam-test patch (a = 0.2, h = 0.05): its
+    /// topology, material, rest positions and the rest positions moved by
+    /// keyed random numbers (stream `key`) of amplitude 0.03 a along the
+    /// components where `along` is 1.
+    fn jittered_patch(key: u64, along: DVec3) -> (Topology, Lattice, Vec<DVec3>, Vec<DVec3>) {
         let (a, h) = (0.2, 0.05);
         let m = crate::lattice::generate(crate::lattice::Shape::Hexagon { diagonal: 1.2 }, a, 0.0);
         let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
         let lat = Lattice::new(1e9, h, 1000.0, a);
         let x0 = m.reference.clone();
-        let x: Vec<DVec3> = x0
+        let x = x0
             .iter()
             .enumerate()
             .map(|(i, p)| {
                 let i = i as u64;
-                *p + DVec3::new(keyed_uniform(4, 0, i), keyed_uniform(4, 1, i), keyed_uniform(4, 2, i)) * (0.03 * a)
+                let r = DVec3::new(
+                    keyed_uniform(key, 0, i),
+                    keyed_uniform(key, 1, i),
+                    keyed_uniform(key, 2, i),
+                );
+                *p + r * along * (0.03 * a)
             })
             .collect();
+        (topo, lat, x0, x)
+    }
+
+    #[test]
+    fn relax_beam_returns_a_randomly_deformed_beam_sheet_to_rest() {
+        // 37 nodes; positions and orientations perturbed at random.
+        let (topo, lat, x0, x) = jittered_patch(4, DVec3::ONE);
+        let a = lat.lattice_constant;
         let mut sim = beam_sim(topo, x0.clone(), x, &lat, None);
         let b = sim.beam.as_mut().unwrap();
         for (i, q) in b.q.iter_mut().enumerate() {
@@ -591,18 +606,7 @@ mod tests {
     fn fire_mixing_turns_velocities_and_angular_velocities_towards_forces_and_moments() {
         // FIRE's mixing with α = 1 in the kinetic-energy metric: v ∥ F and
         // ω ∥ M at every node, with the kinetic energy kept.
-        let (a, h) = (0.2, 0.05);
-        let m = crate::lattice::generate(crate::lattice::Shape::Hexagon { diagonal: 1.2 }, a, 0.0);
-        let topo = Topology::build(m.node_count(), &m.triangles).unwrap();
-        let lat = Lattice::new(1e9, h, 1000.0, a);
-        let x0 = m.reference.clone();
-        let x: Vec<DVec3> = x0
-            .iter()
-            .enumerate()
-            .map(|(i, p)| {
-                *p + DVec3::new(keyed_uniform(6, 0, i as u64), 0.0, keyed_uniform(6, 2, i as u64)) * (0.03 * a)
-            })
-            .collect();
+        let (topo, lat, x0, x) = jittered_patch(6, DVec3::new(1.0, 0.0, 1.0));
         let mut sim = beam_sim(topo, x0, x, &lat, None);
         let rnd = |s: u64, i: usize| {
             let i = i as u64;
