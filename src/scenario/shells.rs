@@ -304,11 +304,24 @@ pub fn run(
     let e0 = sim.energies.potential();
     let mut samples = Vec::new();
     let mut steps = 0;
+    // A progress bar on an interactive terminal only (nothing in pipes,
+    // logs or tests).
+    let bar = std::io::IsTerminal::is_terminal(&std::io::stderr()).then(|| {
+        let b = indicatif::ProgressBar::new(total_steps);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {percent:>3}% ETA {eta:>4} {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    });
     for step in 1..=total_steps {
         steps = step;
         sim.step()
             .map_err(|e| ScenarioError::Failed(format!("{} compression: {e}", o.kind)))?;
         if step % every == 0 || step == total_steps {
+            if let Some(b) = &bar {
+                b.set_position(step);
+            }
             sim.sync();
             let t = super::tools(&sim);
             let loads = t.loads();
@@ -333,6 +346,9 @@ pub fn run(
                 wall_strain: 1.0 - (mean_z(&sim.x, &upper) - mean_z(&sim.x, &lower)) / gauge0,
                 applied,
             });
+            if let Some(b) = &bar {
+                b.set_message(format!("ε {strain:.4}  F/(Yh²) {:.3}", 0.5 * (top + base)));
+            }
             if !sim.energies.potential().is_finite() {
                 return Err(ScenarioError::Failed(format!(
                     "{} compression: energy not finite",
@@ -348,6 +364,9 @@ pub fn run(
                 break;
             }
         }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
     }
     let (peak_i, peak) = samples
         .iter()
