@@ -7,9 +7,7 @@ use crate::contact::spheres::NodeSpheres;
 use crate::contact::triangles::{TriangleContacts, TriangleParams};
 use crate::forces::ForceTerm;
 use crate::forces::beam::BeamTerm;
-use crate::forces::rest_hinges::RestHinges;
 use crate::forces::seung::SeungSheet;
-use crate::forces::springs::Springs;
 use crate::lattice;
 use crate::sim::Simulation;
 use crate::topology::Topology;
@@ -54,18 +52,9 @@ pub fn fold(x: &mut [DVec3], f: &crate::config::FoldOut) {
 /// triangles' corner order); on a flat mesh in the xy plane with +z normals
 /// this is the lattice's height perturbation.
 pub fn perturb_normals(x: &mut [DVec3], x0: &[DVec3], triangles: &[[u32; 3]], amp: f64, seed: u64) {
-    let mut n = vec![DVec3::ZERO; x0.len()];
-    for t in triangles {
-        let [i, j, k] = t.map(|c| c as usize);
-        let a = (x0[j] - x0[i]).cross(x0[k] - x0[i]);
-        n[i] += a;
-        n[j] += a;
-        n[k] += a;
-    }
-    for (i, p) in x.iter_mut().enumerate() {
-        let m = n[i].normalize_or_zero();
-        let m = if m == DVec3::ZERO { DVec3::Z } else { m };
-        *p += m * (amp * lattice::keyed_uniform(seed, 1, i as u64));
+    let normals = crate::forces::beam::node_normals(x0, triangles);
+    for (i, (p, m)) in x.iter_mut().zip(normals).enumerate() {
+        *p += m.unwrap_or(DVec3::Z) * (amp * lattice::keyed_uniform(seed, 1, i as u64));
     }
 }
 
@@ -118,19 +107,8 @@ pub fn build(cfg: &Config, d: &Derived) -> Simulation {
     let elastic: Vec<Box<dyn ForceTerm>> = if beam.is_some() {
         Vec::new()
     } else if d.sheet_mesh.is_some() {
-        // The imported shape is the rest shape: rest lengths, and rest
-        // dihedral angles unless the mesh is flat (then the fused kernel).
-        let hinges = RestHinges::new(&topo, &x0, d.hinge_constant);
-        if hinges.max_rest_angle() < 1e-12 {
-            vec![Box::new(SeungSheet::new(
-                &topo,
-                &x0,
-                d.spring_constant,
-                d.hinge_constant,
-            ))]
-        } else {
-            vec![Box::new(Springs::new(&topo, &x0, d.spring_constant)), Box::new(hinges)]
-        }
+        // The imported shape is the rest shape.
+        crate::forces::rest_shape_terms(&topo, &x0, d.spring_constant, d.hinge_constant)
     } else {
         vec![Box::new(SeungSheet::new(
             &topo,

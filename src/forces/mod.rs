@@ -23,6 +23,19 @@ pub enum EnergyKind {
     Wall,
 }
 
+/// The elastic terms of a Seung sheet whose rest shape is `x0` (spring
+/// constant `k`, hinge constant `kh`): springs at their rest lengths and
+/// hinges at their rest dihedral angles, or the fused flat kernel
+/// ([`seung::SeungSheet`]) when `x0` is flat.
+pub fn rest_shape_terms(topo: &crate::topology::Topology, x0: &[DVec3], k: f64, kh: f64) -> Vec<Box<dyn ForceTerm>> {
+    let hinges = rest_hinges::RestHinges::new(topo, x0, kh);
+    if hinges.max_rest_angle() < 1e-12 {
+        vec![Box::new(seung::SeungSheet::new(topo, x0, k, kh))]
+    } else {
+        vec![Box::new(springs::Springs::new(topo, x0, k)), Box::new(hinges)]
+    }
+}
+
 /// A conservative force term.
 pub trait ForceTerm: Send + Sync {
     fn name(&self) -> &'static str;

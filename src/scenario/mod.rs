@@ -22,7 +22,6 @@ pub mod shells;
 use crate::confinement::Confinement;
 use crate::forces::ForceTerm;
 use crate::forces::rest_hinges::RestHinges;
-use crate::forces::seung::SeungSheet;
 use crate::forces::springs::Springs;
 use crate::minimize::{Fire, FireResult, Lbfgs, PlasticUpdate, fire, fire_simulation, lbfgs};
 use crate::sim::Simulation;
@@ -119,13 +118,7 @@ impl Lattice {
 /// kernel when the rest shape is flat, otherwise springs with the rest
 /// lengths and hinges with the rest dihedral angles of `x0`.
 pub fn elastic_terms(topo: &Topology, x0: &[DVec3], lat: &Lattice) -> Vec<Box<dyn ForceTerm>> {
-    let (k, kh) = (lat.spring_constant, lat.hinge_constant);
-    let hinges = RestHinges::new(topo, x0, kh);
-    if hinges.max_rest_angle() < 1e-12 {
-        vec![Box::new(SeungSheet::new(topo, x0, k, kh))]
-    } else {
-        vec![Box::new(Springs::new(topo, x0, k)), Box::new(hinges)]
-    }
+    crate::forces::rest_shape_terms(topo, x0, lat.spring_constant, lat.hinge_constant)
 }
 
 /// A simulation of a Seung sheet (rest shape `x0`, start `x`) acted on by
