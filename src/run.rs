@@ -827,6 +827,19 @@ fn write_summary(dir: &Path, s: &Summary) -> Result<(), RunError> {
     output::write_atomic(&p, text.as_bytes()).map_err(io(&p))
 }
 
+/// A progress bar of `total` steps on stderr, only when stderr is an
+/// interactive terminal (none in pipes, logs or tests).
+pub(crate) fn terminal_bar(total: u64) -> Option<indicatif::ProgressBar> {
+    std::io::stderr().is_terminal().then(|| {
+        let b = indicatif::ProgressBar::new(total);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {percent:>3}% ETA {eta:>4} {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    })
+}
+
 /// Progress bar on a terminal, plain log lines otherwise.
 struct Progress {
     bar: Option<indicatif::ProgressBar>,
@@ -838,14 +851,7 @@ struct Progress {
 impl Progress {
     fn new(total: u64, quiet: bool) -> Self {
         let tty = std::io::stderr().is_terminal();
-        let bar = (!quiet && tty).then(|| {
-            let b = indicatif::ProgressBar::new(total);
-            b.set_style(
-                indicatif::ProgressStyle::with_template("{bar:30} {percent:>3}% ETA {eta:>4} {msg}")
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            b
-        });
+        let bar = if quiet { None } else { terminal_bar(total) };
         Progress {
             bar,
             log: !quiet && !tty,

@@ -306,14 +306,7 @@ pub fn run(
     let mut steps = 0;
     // A progress bar on an interactive terminal only (nothing in pipes,
     // logs or tests).
-    let bar = std::io::IsTerminal::is_terminal(&std::io::stderr()).then(|| {
-        let b = indicatif::ProgressBar::new(total_steps);
-        b.set_style(
-            indicatif::ProgressStyle::with_template("{bar:30} {percent:>3}% ETA {eta:>4} {msg}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        b
-    });
+    let bar = crate::run::terminal_bar(total_steps);
     for step in 1..=total_steps {
         steps = step;
         sim.step()
