@@ -636,11 +636,17 @@ pub fn run_observed(
         // Measure on the rim circle, or, where a steep fold's generators
         // no longer reach over the rim (the sheet does not cover every rim
         // azimuth), on the largest circle of 0.95, 0.9, …, 0.3 R it covers.
-        let (rho, lift) = (0..=14)
-            .map(|k| r * (1.0 - 0.05 * k as f64))
-            .map(|rho| (rho, rim_lift(&sim.x, &triangles, centre, rho, contact_z, o.bins)))
-            .find(|(_, l)| l.iter().all(|v| v.is_finite()))
-            .unwrap_or_else(|| (r, rim_lift(&sim.x, &triangles, centre, r, contact_z, o.bins)));
+        let covered = |l: &[f64]| l.iter().all(|v| v.is_finite());
+        let on_rim = rim_lift(&sim.x, &triangles, centre, r, contact_z, o.bins);
+        let (rho, lift) = if covered(&on_rim) {
+            (r, on_rim)
+        } else {
+            (1..=14)
+                .map(|k| r * (1.0 - 0.05 * k as f64))
+                .map(|rho| (rho, rim_lift(&sim.x, &triangles, centre, rho, contact_z, o.bins)))
+                .find(|(_, l)| covered(l))
+                .unwrap_or((r, on_rim))
+        };
         let max_lift = lift.iter().copied().fold(0.0, f64::max);
         let tip = DVec3::new(push.x, push.y, contact_z - eps * r);
         let (excess, arc, azimuths) = sphere_profile(&lift, centre, rho, r, contact_z, tip);
@@ -653,7 +659,7 @@ pub fn run_observed(
         let (w, c_s, amp, resid) = fit_fold(&excess, arc);
         let inner_widths = [0.8, 0.6].map(|f| {
             let l = rim_lift(&sim.x, &triangles, centre, f * r, contact_z, o.bins);
-            if l.iter().all(|v| v.is_finite()) {
+            if covered(&l) {
                 let (ex, s_arc, _) = sphere_profile(&l, centre, f * r, r, contact_z, tip);
                 fit_fold(&ex, s_arc).0
             } else {
