@@ -65,9 +65,10 @@ pub fn mix(a: Rgb, b: Rgb, t: f64) -> Rgb {
     std::array::from_fn(|k| (a[k] as f64 + (b[k] as f64 - a[k] as f64) * t).round() as u8)
 }
 
-/// Width in pixels of `s` drawn with [`Canvas::text`] at integer `scale`.
+/// Width in pixels of `s` drawn with [`Canvas::text`] at integer `scale`
+/// (one cell per [`font::cells`] entry, so `½` is as wide as `1/2`).
 pub fn text_width(s: &str, scale: u32) -> usize {
-    let n = s.chars().count();
+    let n = font::cells(s).count();
     if n == 0 {
         0
     } else {
@@ -391,7 +392,8 @@ impl Canvas {
     }
 
     /// Draw `s` with the built-in 5×7 font magnified by `scale`; `(x, y)` is the
-    /// top-left corner of the first glyph.
+    /// top-left corner of the first glyph. Characters are turned into glyph
+    /// cells by [`font::cells`] (Greek, super/subscripts and symbols included).
     pub fn text(&mut self, x: i64, y: i64, s: &str, scale: u32, c: Rgb) {
         self.text_impl(x, y, s, scale, c, false);
     }
@@ -406,8 +408,7 @@ impl Canvas {
     fn text_impl(&mut self, x: i64, y: i64, s: &str, scale: u32, c: Rgb, vertical: bool) {
         let sc = scale.max(1) as i64;
         let total = text_width(s, scale) as i64;
-        for (k, ch) in s.chars().enumerate() {
-            let g = font::glyph(ch);
+        for (k, g) in font::cells(s).enumerate() {
             for (col, bits) in g.iter().enumerate() {
                 for row in 0..font::ROWS {
                     if bits >> row & 1 == 0 {
@@ -577,9 +578,49 @@ mod tests {
                 assert_eq!(h.get(1 + u, 1 + r), v.get(1 + r, 1 + w - 1 - u));
             }
         }
-        // Every required character has a glyph distinct from '?'.
-        for ch in "0123456789abcxyzABCXYZ.-+eE()/^_=,:%".chars() {
+        // Every required character has a glyph distinct from '?', including
+        // the Greek letters, super/subscripts and symbols used in labels.
+        let required = concat!(
+            "0123456789abcxyzABCXYZ.-+eE()/^_=,:%",
+            "αβγδεζθκλμνξπρσφχψωΓΔΘΣΦΨΩ",
+            "²³⁴⁰₀₁≈±°√≤≥→∝′µ−–×",
+        );
+        for ch in required.chars() {
             assert_ne!(font::glyph(ch), font::glyph('?'), "{ch}");
         }
+    }
+
+    #[test]
+    fn expanded_characters_measure_as_drawn() {
+        assert_eq!(text_width("½", 2), text_width("1/2", 2));
+        assert_eq!(text_width("(X/h)^⅓", 1), text_width("(X/h)^1/3", 1));
+        assert_eq!(text_width("…", 3), text_width("...", 3));
+        let draw = |s: &str, vertical: bool| {
+            let mut c = Canvas::new(40, 40, WHITE);
+            if vertical {
+                c.text_vertical(1, 1, s, 1, BLACK);
+            } else {
+                c.text(1, 1, s, 1, BLACK);
+            }
+            c.pixels
+        };
+        for vertical in [false, true] {
+            assert_eq!(draw("a½", vertical), draw("a1/2", vertical));
+        }
+    }
+
+    #[test]
+    fn greek_letters_are_drawn() {
+        let draw = |s: &str| {
+            let mut c = Canvas::new(20, 12, WHITE);
+            c.text(1, 1, s, 1, BLACK);
+            c
+        };
+        let (phi, q) = (draw("φ"), draw("?"));
+        assert!(count(&phi, BLACK) > 5);
+        assert_ne!(phi.pixels, q.pixels);
+        // The descender of φ reaches the eighth row of the cell.
+        assert!((1..6).any(|x| phi.get(x, 8) == Some(BLACK)));
+        assert_ne!(draw("E/κ").pixels, draw("E/?").pixels);
     }
 }

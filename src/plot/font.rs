@@ -1,8 +1,30 @@
-//! Embedded 5×7 bitmap font for printable ASCII (32–126).
+//! Embedded 5×7 bitmap font.
 //!
 //! Each glyph is five column bytes, left to right; bit 0 is the top row.
-//! Glyphs are 7 rows tall and sit in a 6×8 cell; the descenders of
-//! `g j p q y` use the eighth row (bit 7), below the nominal text height.
+//! Glyphs are 7 rows tall and sit in a 6×8 cell; capitals and digits use
+//! rows 0–6, the lowercase x-height is rows 2–6, and descenders (`g j p q y`,
+//! `β γ ζ η μ ξ ρ ς φ χ ψ`) use the eighth row (bit 7), below the nominal text
+//! height.
+//!
+//! Coverage:
+//! * printable ASCII (32–126);
+//! * Greek lowercase `α β γ δ ε ζ η θ ι κ λ μ ν ξ π ρ σ ς τ υ φ χ ψ ω` and the
+//!   capitals without a Latin look-alike `Γ Δ Θ Λ Ξ Π Σ Φ Ψ Ω`;
+//! * superscripts `⁰¹²³⁴⁵⁶⁷⁸⁹⁺⁻` (3×5 digits in rows 0–4) and subscripts
+//!   `₀₁₂₃₄₅₆₇₈₉₊₋` (the same digits in rows 3–7);
+//! * symbols `≈ ≃ ≠ ± ° √ ≤ ≥ ≪ ≫ ÷ ∝ → ← ↑ ↓ ′ ″ ∞ ⟨ ⟩ ∂ ∇`;
+//! * aliases drawn with another glyph (see [`glyph`]): dashes and `−` as `-`,
+//!   `×` as `x`, `·` as `.`, `µ` as `μ`, `ᐟ ⁄` as `/`, `ᵀ` as `T`, `ℓ` as `l`,
+//!   `∼` as `~`, curly quotes as straight ones, non-breaking and thin spaces
+//!   as ` `, and the Greek capitals and `ο` that look like Latin letters as
+//!   those letters;
+//! * characters too wide for one cell, expanded by [`cells`] into several:
+//!   `½ ⅓ ⅔ ¼ ¾` as `1/2` … and `…` as `...`.
+//!
+//! ASCII glyphs are stored as bytes; the others are drawn as ASCII-art
+//! sheets below and converted to bytes at compile time by `sheet`.
+//! Anything else is drawn as `?`. Code that draws or measures text should
+//! go through [`cells`], so that widths agree with what is drawn.
 
 /// Glyph width in font pixels.
 pub const GLYPH_W: usize = 5;
@@ -10,9 +32,10 @@ pub const GLYPH_W: usize = 5;
 pub const GLYPH_H: usize = 7;
 /// Rows of the glyph cell that may hold ink (including the descender row).
 pub const ROWS: usize = 8;
-/// Horizontal advance per character in font pixels.
+/// Horizontal advance per glyph cell in font pixels.
 pub const ADVANCE: usize = 6;
 
+/// Printable ASCII 32–126, indexed by `code − 32`.
 #[rustfmt::skip]
 const FONT: [[u8; 5]; 95] = [
     [0x00, 0x00, 0x00, 0x00, 0x00], // ' '
@@ -112,24 +135,327 @@ const FONT: [[u8; 5]; 95] = [
     [0x08, 0x04, 0x08, 0x10, 0x08], // ~
 ];
 
-/// Column bytes of the glyph for `c`. Dashes and the minus sign map to
-/// `-`, `×` to `x`, `·` to `.`; other characters outside 32–126 map to `?`.
-pub fn glyph(c: char) -> [u8; 5] {
-    let c = match c {
+/// Parse a glyph sheet: `rows[r]` holds row `r` of every glyph of `chars`,
+/// five characters per glyph (`#` = ink, `.` = blank) separated by one space.
+/// A malformed sheet fails to compile.
+const fn sheet<const N: usize>(chars: [char; N], rows: [&str; ROWS]) -> [(char, [u8; 5]); N] {
+    let mut out = [(' ', [0u8; 5]); N];
+    let mut k = 0;
+    while k < N {
+        out[k].0 = chars[k];
+        k += 1;
+    }
+    let mut r = 0;
+    while r < ROWS {
+        let b = rows[r].as_bytes();
+        assert!(b.len() == N * ADVANCE - 1, "glyph sheet row has the wrong length");
+        let mut k = 0;
+        while k < N {
+            let mut col = 0;
+            while col < GLYPH_W {
+                match b[k * ADVANCE + col] {
+                    b'#' => out[k].1[col] |= 1 << r,
+                    b'.' => {}
+                    _ => panic!("glyph sheet cells must be '#' or '.'"),
+                }
+                col += 1;
+            }
+            assert!(
+                k + 1 == N || b[k * ADVANCE + GLYPH_W] == b' ',
+                "glyphs must be separated by one space"
+            );
+            k += 1;
+        }
+        r += 1;
+    }
+    out
+}
+
+/// Greek lowercase α–μ.
+#[rustfmt::skip]
+const GREEK_LOWER_1: [(char, [u8; 5]); 12] = sheet(
+    ['α', 'β', 'γ', 'δ', 'ε', 'ζ', 'η', 'θ', 'ι', 'κ', 'λ', 'μ'],
+    [
+       //  α     β     γ     δ     ε     ζ     η     θ     ι     κ     λ     μ
+        "..... .##.. ..... .#### ..... ##### ..... .##.. ..... ..... ##... .....", // row 0
+        "..... #..#. ..... #.... ..... ...#. ..... #..#. ..... ..... ..#.. .....", // row 1
+        ".##.# #..#. #...# .###. .#### ..#.. #.##. #..#. ##... #...# ..#.. #...#", // row 2
+        "#..#. ###.. #...# #...# #.... .#... ##..# ####. .#... #..#. .#.#. #...#", // row 3
+        "#..#. #...# .#.#. #...# ###.. #.... #...# #..#. .#... ###.. .#.#. #...#", // row 4
+        "#..#. #...# ..#.. #...# #.... #.... #...# #..#. .#... #..#. #...# #..##", // row 5
+        ".##.# ####. .#.#. .###. .#### .###. #...# .##.. ..##. #...# #...# ###.#", // row 6
+        "..... #.... ..#.. ..... ..... ....# ....# ..... ..... ..... ..... #....", // row 7
+    ],
+);
+
+/// Greek lowercase ν–ω (ο is drawn as `o`).
+#[rustfmt::skip]
+const GREEK_LOWER_2: [(char, [u8; 5]); 12] = sheet(
+    ['ν', 'ξ', 'π', 'ρ', 'σ', 'ς', 'τ', 'υ', 'φ', 'χ', 'ψ', 'ω'],
+    [
+       //  ν     ξ     π     ρ     σ     ς     τ     υ     φ     χ     ψ     ω
+        "..... ##### ..... ..... ..... ..... ..... ..... ..... ..... ..... .....", // row 0
+        "..... .#... ..... ..... ..... ..... ..... ..... ..#.. ..... ..#.. .....", // row 1
+        "#...# ..##. ##### .###. .#### .###. ##### #...# .###. #...# #.#.# .#.#.", // row 2
+        "#...# .#... .#.#. #...# #..#. #.... ..#.. #...# #.#.# .#.#. #.#.# #...#", // row 3
+        "#..#. #.... .#.#. #...# #...# #.... ..#.. #...# #.#.# ..#.. #.#.# #.#.#", // row 4
+        "#.#.. .###. .#.#. ##..# #...# .##.. ..#.. #...# .###. ..#.. .###. #.#.#", // row 5
+        "##... ....# .#..# #.##. .###. ...#. ...## .###. ..#.. .#.#. ..#.. .#.#.", // row 6
+        "..... ..##. ..... #.... ..... ..#.. ..... ..... ..#.. #...# ..#.. .....", // row 7
+    ],
+);
+
+/// Greek capitals that have no Latin look-alike.
+#[rustfmt::skip]
+const GREEK_UPPER: [(char, [u8; 5]); 10] = sheet(
+    ['Γ', 'Δ', 'Θ', 'Λ', 'Ξ', 'Π', 'Σ', 'Φ', 'Ψ', 'Ω'],
+    [
+       //  Γ     Δ     Θ     Λ     Ξ     Π     Σ     Φ     Ψ     Ω
+        "##### ..#.. .###. ..#.. ##### ##### ##### ..#.. #.#.# .###.", // row 0
+        "#.... ..#.. #...# ..#.. ..... #...# #.... .###. #.#.# #...#", // row 1
+        "#.... .#.#. #...# .#.#. ..... #...# .#... #.#.# #.#.# #...#", // row 2
+        "#.... .#.#. ##### .#.#. .###. #...# ..#.. #.#.# .###. #...#", // row 3
+        "#.... #...# #...# #...# ..... #...# .#... #.#.# ..#.. .#.#.", // row 4
+        "#.... #...# #...# #...# ..... #...# #.... .###. ..#.. .#.#.", // row 5
+        "#.... ##### .###. #...# ##### #...# ##### ..#.. ..#.. ##.##", // row 6
+        "..... ..... ..... ..... ..... ..... ..... ..... ..... .....", // row 7
+    ],
+);
+
+/// Superscripts: 3×5 digits and signs in rows 0–4.
+#[rustfmt::skip]
+const SUPERSCRIPTS: [(char, [u8; 5]); 12] = sheet(
+    ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹', '⁺', '⁻'],
+    [
+       //  ⁰     ¹     ²     ³     ⁴     ⁵     ⁶     ⁷     ⁸     ⁹     ⁺     ⁻
+        ".###. ..#.. .###. .###. .#.#. .###. .###. .###. .###. .###. ..... .....", // row 0
+        ".#.#. .##.. ...#. ...#. .#.#. .#... .#... ...#. .#.#. .#.#. ..#.. .....", // row 1
+        ".#.#. ..#.. .###. ..##. .###. .###. .###. ...#. .###. .###. .###. .###.", // row 2
+        ".#.#. ..#.. .#... ...#. ...#. ...#. .#.#. ..#.. .#.#. ...#. ..#.. .....", // row 3
+        ".###. .###. .###. .###. ...#. .###. .###. ..#.. .###. .###. ..... .....", // row 4
+        "..... ..... ..... ..... ..... ..... ..... ..... ..... ..... ..... .....", // row 5
+        "..... ..... ..... ..... ..... ..... ..... ..... ..... ..... ..... .....", // row 6
+        "..... ..... ..... ..... ..... ..... ..... ..... ..... ..... ..... .....", // row 7
+    ],
+);
+
+/// Subscripts: the superscript shapes moved down to rows 3–7.
+#[rustfmt::skip]
+const SUBSCRIPTS: [(char, [u8; 5]); 12] = sheet(
+    ['₀', '₁', '₂', '₃', '₄', '₅', '₆', '₇', '₈', '₉', '₊', '₋'],
+    [
+       //  ₀     ₁     ₂     ₃     ₄     ₅     ₆     ₇     ₈     ₉     ₊     ₋
+        "..... ..... ..... ..... ..... ..... ..... ..... ..... ..... ..... .....", // row 0
+        "..... ..... ..... ..... ..... ..... ..... ..... ..... ..... ..... .....", // row 1
+        "..... ..... ..... ..... ..... ..... ..... ..... ..... ..... ..... .....", // row 2
+        ".###. ..#.. .###. .###. .#.#. .###. .###. .###. .###. .###. ..... .....", // row 3
+        ".#.#. .##.. ...#. ...#. .#.#. .#... .#... ...#. .#.#. .#.#. ..#.. .....", // row 4
+        ".#.#. ..#.. .###. ..##. .###. .###. .###. ...#. .###. .###. .###. .###.", // row 5
+        ".#.#. ..#.. .#... ...#. ...#. ...#. .#.#. ..#.. .#.#. ...#. ..#.. .....", // row 6
+        ".###. .###. .###. .###. ...#. .###. .###. ..#.. .###. .###. ..... .....", // row 7
+    ],
+);
+
+/// Relations and operators.
+#[rustfmt::skip]
+const SYMBOLS_1: [(char, [u8; 5]); 12] = sheet(
+    ['≈', '≃', '≠', '±', '°', '√', '≤', '≥', '≪', '≫', '÷', '∝'],
+    [
+       //  ≈     ≃     ≠     ±     °     √     ≤     ≥     ≪     ≫     ÷     ∝
+        "..... ..... ..... ..#.. .###. ..### ....# #.... ..... ..... ..... .....", // row 0
+        ".##.# .##.# ...#. ..#.. .#.#. ..#.. ..##. .##.. ..#.# #.#.. ..#.. .....", // row 1
+        "#..#. #..#. ##### ##### .###. ..#.. ##... ...## .#.#. .#.#. ..... .#.##", // row 2
+        "..... ..... ..#.. ..#.. ..... ..#.. ..##. .##.. #.#.. ..#.# ##### #.#..", // row 3
+        ".##.# ##### ##### ..#.. ..... #.#.. ....# #.... .#.#. .#.#. ..... #.#..", // row 4
+        "#..#. ..... .#... ..... ..... .##.. ..... ..... ..#.# #.#.. ..#.. .#.##", // row 5
+        "..... ..... ..... ##### ..... ..#.. ##### ##### ..... ..... ..... .....", // row 6
+        "..... ..... ..... ..... ..... ..... ..... ..... ..... ..... ..... .....", // row 7
+    ],
+);
+
+/// Arrows, primes, brackets and calculus symbols.
+#[rustfmt::skip]
+const SYMBOLS_2: [(char, [u8; 5]); 11] = sheet(
+    ['→', '←', '↑', '↓', '′', '″', '∞', '⟨', '⟩', '∂', '∇'],
+    [
+       //  →     ←     ↑     ↓     ′     ″     ∞     ⟨     ⟩     ∂     ∇
+        "..... ..... ..#.. ..#.. ...#. ..#.# ..... ...#. .#... .##.. .....", // row 0
+        "..#.. ..#.. .###. ..#.. ..#.. .#.#. ..... ...#. .#... ...#. #####", // row 1
+        "...#. .#... #.#.# ..#.. .#... #.#.. .#.#. ..#.. ..#.. ....# #...#", // row 2
+        "##### ##### ..#.. ..#.. ..... ..... #.#.# .#... ...#. .#### #...#", // row 3
+        "...#. .#... ..#.. #.#.# ..... ..... #.#.# ..#.. ..#.. #...# .#.#.", // row 4
+        "..#.. ..#.. ..#.. .###. ..... ..... .#.#. ...#. .#... #...# .#.#.", // row 5
+        "..... ..... ..#.. ..#.. ..... ..... ..... ...#. .#... .###. ..#..", // row 6
+        "..... ..... ..... ..... ..... ..... ..... ..... ..... ..... .....", // row 7
+    ],
+);
+
+/// Every glyph beyond ASCII, one sheet after another.
+const EXTRA: [&[(char, [u8; 5])]; 7] = [
+    &GREEK_LOWER_1,
+    &GREEK_LOWER_2,
+    &GREEK_UPPER,
+    &SUPERSCRIPTS,
+    &SUBSCRIPTS,
+    &SYMBOLS_1,
+    &SYMBOLS_2,
+];
+
+/// The character whose glyph draws `c` (`c` itself unless it is an alias).
+fn alias(c: char) -> char {
+    match c {
         '\u{2010}'..='\u{2015}' | '\u{2212}' => '-',
-        '\u{d7}' => 'x',
-        '\u{b7}' => '.',
+        '×' => 'x',
+        '·' | '∙' | '⋅' => '.',
+        'µ' => 'μ',
+        'ᐟ' | '⁄' => '/',
+        'ᵀ' => 'T',
+        'ℓ' => 'l',
+        '∼' => '~',
+        '‘' | '’' => '\'',
+        '“' | '”' => '"',
+        '\u{a0}' | '\u{2009}' | '\u{202f}' => ' ',
+        'Α' => 'A',
+        'Β' => 'B',
+        'Ε' => 'E',
+        'Ζ' => 'Z',
+        'Η' => 'H',
+        'Ι' => 'I',
+        'Κ' => 'K',
+        'Μ' => 'M',
+        'Ν' => 'N',
+        'Ο' => 'O',
+        'Ρ' => 'P',
+        'Τ' => 'T',
+        'Υ' => 'Y',
+        'Χ' => 'X',
+        'ο' => 'o',
         _ => c,
-    };
+    }
+}
+
+/// The cells that stand for `c` when it is too wide for one cell.
+fn expansion(c: char) -> Option<&'static str> {
+    Some(match c {
+        '½' => "1/2",
+        '⅓' => "1/3",
+        '⅔' => "2/3",
+        '¼' => "1/4",
+        '¾' => "3/4",
+        '…' => "...",
+        _ => return None,
+    })
+}
+
+/// Column bytes of the glyph for the single character `c`.
+///
+/// Printable ASCII and the Greek letters, super/subscripts and symbols listed
+/// in the module documentation have glyphs of their own; aliases (dashes and
+/// `−` → `-`, `×` → `x`, `·` → `.`, `µ` → `μ`, `ᐟ` → `/`, `ᵀ` → `T`,
+/// `ℓ` → `l`, Latin-looking Greek capitals → Latin, …) share another
+/// character's glyph; everything else, including the characters that
+/// [`cells`] expands into several cells (`½`, `…`), gives `?`.
+pub fn glyph(c: char) -> [u8; 5] {
+    let c = alias(c);
     let code = c as u32;
     if (32..=126).contains(&code) {
-        FONT[(code - 32) as usize]
-    } else {
-        FONT[(b'?' - 32) as usize]
+        return FONT[(code - 32) as usize];
     }
+    EXTRA
+        .iter()
+        .flat_map(|s| s.iter())
+        .find(|(k, _)| *k == c)
+        .map_or(FONT[(b'?' - 32) as usize], |(_, g)| *g)
+}
+
+/// The glyph cells that draw `s`, left to right: one per character, except
+/// that `½ ⅓ ⅔ ¼ ¾` become `1/2 …` and `…` becomes `...`. Every function that
+/// draws or measures text uses this, so widths match what is drawn.
+pub fn cells(s: &str) -> impl Iterator<Item = [u8; 5]> + '_ {
+    s.chars()
+        .flat_map(|c| {
+            let (single, several) = match expansion(c) {
+                Some(e) => (None, e),
+                None => (Some(c), ""),
+            };
+            single.into_iter().chain(several.chars())
+        })
+        .map(glyph)
 }
 
 /// Whether font pixel (`col`, `row`) of the glyph for `c` is set.
 pub fn pixel(c: char, col: usize, row: usize) -> bool {
     col < GLYPH_W && row < ROWS && glyph(c)[col] >> row & 1 != 0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Characters with a glyph of their own beyond ASCII (all of `EXTRA`).
+    const NEW: &str = "αβγδεζηθικλμνξπρσςτυφχψω ΓΔΘΛΞΠΣΦΨΩ ⁰¹²³⁴⁵⁶⁷⁸⁹⁺⁻ ₀₁₂₃₄₅₆₇₈₉₊₋ \
+                       ≈≃≠±°√≤≥≪≫÷∝ →←↑↓′″∞⟨⟩∂∇";
+
+    fn new_chars() -> impl Iterator<Item = char> {
+        NEW.chars().filter(|c| *c != ' ')
+    }
+
+    #[test]
+    fn new_glyphs_are_inked_and_distinct() {
+        let q = glyph('?');
+        let listed: Vec<char> = new_chars().collect();
+        let table: Vec<char> = EXTRA.iter().flat_map(|s| s.iter().map(|(c, _)| *c)).collect();
+        assert_eq!(listed, table, "NEW lists exactly the EXTRA sheets");
+        let ascii: Vec<[u8; 5]> = (32u8..=126).map(|b| glyph(b as char)).collect();
+        for (i, a) in listed.iter().enumerate() {
+            let g = glyph(*a);
+            assert_ne!(g, q, "{a}");
+            assert!(g.iter().any(|&b| b != 0), "{a} is blank");
+            assert!(!ascii.contains(&g), "{a} looks like an ASCII glyph");
+            for b in &listed[i + 1..] {
+                assert_ne!(g, glyph(*b), "{a} and {b} share a glyph");
+            }
+        }
+    }
+
+    #[test]
+    fn aliases_and_fallback() {
+        for (c, to) in [
+            ('µ', 'μ'),
+            ('ᐟ', '/'),
+            ('ᵀ', 'T'),
+            ('ℓ', 'l'),
+            ('−', '-'),
+            ('–', '-'),
+            ('×', 'x'),
+            ('·', '.'),
+            ('Κ', 'K'),
+        ] {
+            assert_eq!(glyph(c), glyph(to), "{c}");
+        }
+        assert_eq!(glyph('\u{263a}'), glyph('?'));
+        assert_eq!(glyph('½'), glyph('?'));
+    }
+
+    #[test]
+    fn small_digits_sit_high_or_low() {
+        let sup: Vec<char> = "⁰¹²³⁴⁵⁶⁷⁸⁹⁺⁻".chars().collect();
+        let sub: Vec<char> = "₀₁₂₃₄₅₆₇₈₉₊₋".chars().collect();
+        for (p, b) in sup.iter().zip(&sub) {
+            let (gp, gb) = (glyph(*p), glyph(*b));
+            assert_eq!(gp.map(|c| c << 3), gb, "{p} {b}");
+            assert!(gp.iter().all(|c| c >> 5 == 0), "{p} must stay in rows 0–4");
+        }
+    }
+
+    #[test]
+    fn expansions_become_several_cells() {
+        let c = |s: &str| cells(s).collect::<Vec<_>>();
+        assert_eq!(c("½"), c("1/2"));
+        assert_eq!(c("x⅓y"), c("x1/3y"));
+        assert_eq!(c("¼¾⅔"), c("1/43/42/3"));
+        assert_eq!(c("a…"), c("a..."));
+        assert_eq!(c("φ²").len(), 2);
+        assert_eq!(c(""), Vec::<[u8; 5]>::new());
+    }
 }
