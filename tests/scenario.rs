@@ -391,6 +391,41 @@ fn beam_ridge_quasi_static_and_dynamic_loading_give_the_same_energy() {
 }
 
 #[test]
+fn ridge_energy_focuses_as_eps_to_the_minus_five_quarters_over_the_ridges_densities() {
+    // Thesis fig. 4.2: φ_A(ε) ∝ ε^(−5/4) over the ridge, from the density
+    // at the middle of the ridge line up to four lattice constants from a
+    // held side. Measured at X/h = 50, 40 lattice constants: −1.29 (80:
+    // −1.21); tolerance ±0.25 on the exponent. The whole sheet's 1–30 %
+    // of area is mostly the flanks and far shallower (−0.55).
+    let o = RidgeOptions {
+        nodes: 40,
+        ..tiny_ridge()
+    };
+    let (ridge, r) = ridge::run_quasi_static(50.0, &o).unwrap();
+    assert!(
+        (r.focusing_slope + 1.25).abs() < 0.25,
+        "ridge slope {}",
+        r.focusing_slope
+    );
+    assert!(r.focusing_slope_sheet > -0.8, "sheet slope {}", r.focusing_slope_sheet);
+    let [e_mid, e_vertex, f_mid, f_vertex] = r.focusing_window;
+    // The window spans more than a decade of densities; the ridge is a
+    // small part of the sheet, its vertex regions a much smaller one.
+    assert!(e_vertex > 10.0 * e_mid, "{e_mid} {e_vertex}");
+    assert!(f_mid < 0.1 && f_vertex < 0.1 * f_mid, "{f_mid} {f_vertex}");
+    // The curve is the area fraction above each density: descending
+    // densities, rising fractions, ending at the whole free sheet.
+    let c = ridge.focusing().curve;
+    assert!(c.windows(2).all(|w| w[0].0 >= w[1].0 && w[0].1 < w[1].1));
+    assert!((c.last().unwrap().1 - 1.0).abs() < 1e-12);
+    // The snapshot carries the density the curve is built from.
+    let doc = ridge.snapshot();
+    for name in ["energy_density", "held", "reference_position"] {
+        assert!(doc.contains(&format!("Name=\"{name}\"")), "{name}");
+    }
+}
+
+#[test]
 fn ridge_energy_grows_with_length_and_is_the_same_on_one_and_two_threads() {
     let o = tiny_ridge();
     let run = |threads: usize, ratio: f64| {
@@ -422,7 +457,7 @@ fn scenario_cli_writes_its_files_and_refuses_bad_input_with_status_2() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("single ridge") && text.contains("ridge.csv"), "{text}");
-    for f in ["ridge.csv", "ridge.json", "focusing_xh30.csv"] {
+    for f in ["ridge.csv", "ridge.json", "focusing_xh30.csv", "ridge_xh30.vtu"] {
         assert!(out.join(f).is_file(), "{f}");
     }
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("ridge.json")).unwrap()).unwrap();

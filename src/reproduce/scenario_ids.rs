@@ -31,7 +31,7 @@ fn ridge_runs(ctx: &mut Ctx, o: &RidgeOptions) -> Result<Vec<RidgeRun>, ReproErr
             o.nodes
         ));
         let (ridge, res) = ridge::run_quasi_static(r, o).map_err(failed)?;
-        out.push((res, ridge.focusing().1));
+        out.push((res, ridge.focusing().curve));
     }
     let cfg = format!(
         "# crumple scenario ridge (quasi-static)\n{}\n",
@@ -99,7 +99,7 @@ pub fn ridge(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let f = ctx.chart("ridge_energy", &c, "ridge energy vs X/h beside the scaling law")?;
     Ok(Page {
         title: "single ridge: energy scaling and B/S".into(),
-        summary: "A sheet X × 4X/√3 whose short sides are clamped and bent into a V by φ = π/2 (`crumple scenario ridge`), relaxed quasi-statically (8 increments, FIRE); the energy excludes the elements carried by the clamps.".into(),
+        summary: "A sheet X × 4X/√3 whose long sides are clamped and bent into a V by φ = π/2 about the mid line (the ridge, of length X, joins the two held sides) (`crumple scenario ridge`), relaxed quasi-statically (8 increments, FIRE); the energy excludes the elements carried by the clamps.".into(),
         scaling: format!(
             "X/h = 25–100 at {} lattice constants along X (Seung lattice); the thesis used X/h up to 1100 on 1280 × 640 lattices (`--scale 4` gives 160).",
             o.nodes
@@ -123,8 +123,9 @@ pub fn ridge_focusing(ctx: &mut Ctx) -> Result<Page, ReproError> {
     };
     let runs = ridge_runs(ctx, &o)?;
     let (r, curve) = &runs[0];
+    let [e_mid, e_vertex, f_mid, f_vertex] = r.focusing_window;
     let rows = vec![Cmp::new(
-        "slope of log φ_A vs log ε (area fractions 1–30 %)",
+        "slope of log φ_A vs log ε over the ridge's densities",
         r.focusing_slope,
         -1.25,
         Tol::Abs(0.15),
@@ -132,8 +133,10 @@ pub fn ridge_focusing(ctx: &mut Ctx) -> Result<Page, ReproError> {
         "thesis fig. 4.2: \"φ_A ∼ ε^{-5/4}\"",
     )];
     let (d, a): (Vec<f64>, Vec<f64>) = curve.iter().copied().unzip();
+    // The −5/4 line through the curve at ε_mid, drawn over the fitted
+    // window of the ridge's densities (and a factor 3 beyond each end).
     let (lo, hi) = (d[d.len() - 1].max(d[0] * 1e-6), d[0]);
-    let ref_at = curve.iter().find(|(_, f)| *f >= 0.05).copied().unwrap_or(curve[0]);
+    let ref_at = (e_mid, f_mid);
     let c = Chart::new("Energy focusing in a single ridge")
         .x_label("energy density ε (J/m²)")
         .y_label("area fraction φ_A(ε)")
@@ -142,12 +145,13 @@ pub fn ridge_focusing(ctx: &mut Ctx) -> Result<Page, ReproError> {
         .with(Series::line("crumple", &d, &a))
         .with(Series::function(
             "∝ ε^(−5/4)",
-            lo.max(ref_at.0 * 0.05),
-            hi,
+            lo.max(e_mid / 3.0),
+            hi.min(3.0 * e_vertex),
             20,
             AxisScale::Log10,
             move |e| ref_at.1 * (e / ref_at.0).powf(-1.25),
-        ));
+        ))
+        .with(Series::markers("window ends", &[e_mid, e_vertex], &[f_mid, f_vertex]));
     let f = ctx.chart("ridge_focusing", &c, "area fraction above an energy density")?;
     Ok(Page {
         title: "energy focusing in a single ridge".into(),
@@ -156,7 +160,17 @@ pub fn ridge_focusing(ctx: &mut Ctx) -> Result<Page, ReproError> {
         rows,
         figures: vec![(f, "φ_A(ε)".into())],
         configs: vec![("config.toml".into(), "ridge options".into())],
-        notes: vec!["The fitted range of area fractions is ours; the thesis does not state one.".into()],
+        notes: vec![
+            format!(
+                "The fitted range is ours (the thesis does not state one): the ridge's own densities, from the middle of the ridge line (ε = {e_mid:.4e} J/m², exceeded on {:.2} % of the free sheet) to the ridge line four lattice constants from a held side (ε = {e_vertex:.4e} J/m², {:.3} %). Lower densities are the flanks; nearer the sides the lattice does not resolve the vertex.",
+                100.0 * f_mid,
+                100.0 * f_vertex
+            ),
+            format!(
+                "Over area fractions 1–30 % of the whole free sheet, the window used before session 12, the slope is {:.3}: that range is mostly the flanks.",
+                r.focusing_slope_sheet
+            ),
+        ],
         ..Default::default()
     })
 }

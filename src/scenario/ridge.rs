@@ -1,7 +1,7 @@
 //! The single stretching ridge (thesis §4.1, fig. 4.1–4.2; Lobkovsky 1996).
 //!
-//! A sheet X × 4X/√3 (ridge length X along x) has its two short sides
-//! x = ±X/2 clamped (the nodes within one lattice constant of each side)
+//! A sheet X × 4X/√3 (ridge length X along x) has its two long sides
+//! x = ±X/2 (of length 4X/√3) clamped (the nodes within one lattice constant of each side)
 //! and bent about the x axis into a V: the half y > 0 of each side is
 //! rotated by +φ/2 and the half y < 0 by −φ/2, so the sheet is bent by φ
 //! along the line y = 0 between two vertices at the clamped sides. The
@@ -111,8 +111,17 @@ pub struct RidgeResult {
     pub force_evaluations: usize,
     /// Largest residual force at the end, in units of K/a.
     pub residual: f64,
-    /// Slope of log φ_A vs log ε over the tail of the energy distribution.
+    /// Slope of log φ_A vs log ε over the ridge's own densities: from the
+    /// density at the middle of the ridge line up to that on the ridge
+    /// line four lattice constants from a held side (see
+    /// [`Ridge::focusing`]).
     pub focusing_slope: f64,
+    /// The ε window of `focusing_slope` (J/m²) and the area fractions
+    /// above its ends.
+    pub focusing_window: [f64; 4],
+    /// The same slope over area fractions 1–30 % of the whole free sheet
+    /// (mostly the flanks at these sizes; the fit used before session 12).
+    pub focusing_slope_sheet: f64,
     /// Sag of the ridge line at mid-ridge, in units of X.
     pub sag: f64,
     /// Sheet model ("seung" or "beam").
@@ -250,12 +259,24 @@ impl Ridge {
         s.x[i].z / self.x_len
     }
 
-    /// Slope of log φ_A(ε) vs log ε: φ_A the area fraction of the free
-    /// sheet whose energy density exceeds ε, fitted over ε between the
-    /// densities exceeded by 30 % and by 1 % of the area.
-    pub fn focusing(&self) -> (f64, Vec<(f64, f64)>) {
+    /// Energy focusing (thesis fig. 4.2): φ_A(ε), the area fraction of the
+    /// free sheet whose energy density exceeds ε, and its log–log slope.
+    ///
+    /// The ridge prediction φ_A ∝ ε^(−5/4) is about the ridge: the
+    /// boundary layer whose width shrinks towards the vertices, so that
+    /// higher densities occupy smaller areas near them. The slope is
+    /// therefore fitted over the ridge's own densities, from ε_mid, the
+    /// density at the middle of the ridge line (its weakest point, half a
+    /// ridge length from each vertex; lower densities belong to the flanks),
+    /// up to the mean density of the two ridge-line nodes four lattice
+    /// constants from the held sides (nearer the sides the lattice does
+    /// not resolve the vertex and the two held columns impose their sharp
+    /// V). The slope over area fractions 1–30 % of the whole sheet, the
+    /// fit used before, is returned beside it.
+    pub fn focusing(&self) -> Focusing {
         let s = &self.sim;
-        let node_area = 3f64.sqrt() / 2.0 * self.lat.lattice_constant.powi(2);
+        let a = self.lat.lattice_constant;
+        let node_area = 3f64.sqrt() / 2.0 * a.powi(2);
         let e = s.node_elastic_energies();
         let mut dens: Vec<f64> = (0..e.len())
             .filter(|&i| !self.held[i])
@@ -265,11 +286,76 @@ impl Ridge {
         dens.sort_by(|a, b| b.total_cmp(a));
         let n = dens.len() as f64;
         let curve: Vec<(f64, f64)> = dens.iter().enumerate().map(|(k, d)| (*d, (k + 1) as f64 / n)).collect();
-        let tail: Vec<&(f64, f64)> = curve.iter().filter(|(_, f)| *f >= 0.01 && *f <= 0.3).collect();
-        let lx: Vec<f64> = tail.iter().map(|(d, _)| d.ln()).collect();
-        let ly: Vec<f64> = tail.iter().map(|(_, f)| f.ln()).collect();
-        let slope = if lx.len() >= 3 { fit_line(&lx, &ly).0 } else { f64::NAN };
-        (slope, curve)
+        let fit = |keep: &dyn Fn(&(f64, f64)) -> bool| {
+            let tail: Vec<&(f64, f64)> = curve.iter().filter(|p| keep(p)).collect();
+            let lx: Vec<f64> = tail.iter().map(|(d, _)| d.ln()).collect();
+            let ly: Vec<f64> = tail.iter().map(|(_, f)| f.ln()).collect();
+            if lx.len() >= 3 { fit_line(&lx, &ly).0 } else { f64::NAN }
+        };
+        let sheet_slope = fit(&|(_, f)| *f >= 0.01 && *f <= 0.3);
+        // The ridge line (y = 0): the node nearest x, its density.
+        let on_line = |x: f64| {
+            (0..s.x0.len())
+                .filter(|&i| s.x0[i].y.abs() < 1e-9 * self.x_len && !self.held[i])
+                .min_by(|&p, &q| (s.x0[p].x - x).abs().total_cmp(&(s.x0[q].x - x).abs()))
+                .map(|i| e[i] / node_area)
+                .unwrap_or(f64::NAN)
+        };
+        let (lo, hi) =
+            s.x0.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.x), h.max(p.x)));
+        let e_mid = on_line(0.5 * (lo + hi));
+        let e_vertex = 0.5 * (on_line(lo + 4.0 * a) + on_line(hi - 4.0 * a));
+        let above = |eps: f64| curve.iter().take_while(|(d, _)| *d >= eps).last().map_or(0.0, |p| p.1);
+        let slope = if e_vertex > e_mid {
+            fit(&|(d, _)| *d >= e_mid && *d <= e_vertex)
+        } else {
+            f64::NAN
+        };
+        Focusing {
+            slope,
+            window: [e_mid, e_vertex, above(e_mid), above(e_vertex)],
+            sheet_slope,
+            curve,
+        }
+    }
+}
+
+/// [`Ridge::focusing`]: the slopes and the curve.
+pub struct Focusing {
+    /// Slope over the ridge's densities [ε_mid, ε_vertex].
+    pub slope: f64,
+    /// [ε_mid, ε_vertex (J/m²), φ_A(ε_mid), φ_A(ε_vertex)].
+    pub window: [f64; 4],
+    /// Slope over area fractions 1–30 % of the free sheet.
+    pub sheet_slope: f64,
+    /// (energy density, area fraction above it), densities descending.
+    pub curve: Vec<(f64, f64)>,
+}
+
+impl Ridge {
+    /// The relaxed ridge as a .vtu document: the node positions with the
+    /// energy density the focusing curve is built from (`energy_density`,
+    /// J/m², zero on held nodes), `held` (1 on the clamped nodes) and
+    /// `reference_position` (the flat sheet: the ridge line is y = 0, its
+    /// vertices on the held sides x = ±X/2).
+    pub fn snapshot(&self) -> String {
+        let s = &self.sim;
+        let node_area = 3f64.sqrt() / 2.0 * self.lat.lattice_constant.powi(2);
+        let e = s.node_elastic_energies();
+        let dens: Vec<f64> = (0..e.len())
+            .map(|i| if self.held[i] { 0.0 } else { e[i] / node_area })
+            .collect();
+        let held: Vec<f64> = self.held.iter().map(|&h| if h { 1.0 } else { 0.0 }).collect();
+        crate::output::vtk::vtu(
+            &s.x,
+            &s.topo.triangles,
+            &[
+                crate::output::vtk::Field::Scalar("energy_density", &dens),
+                crate::output::vtk::Field::Scalar("held", &held),
+                crate::output::vtk::Field::Vector("reference_position", &s.x0),
+            ],
+        )
     }
 }
 
@@ -358,6 +444,7 @@ pub fn run_dynamic(ratio: f64, o: &RidgeOptions) -> Result<(Ridge, RidgeResult),
 fn result(r: &Ridge, ratio: f64, o: &RidgeOptions, loading: &str, evals: usize, residual: f64) -> RidgeResult {
     let (e, st, be) = r.energies();
     let kappa = r.lat.bending_modulus;
+    let f = r.focusing();
     RidgeResult {
         x_over_h: ratio,
         nodes: o.nodes,
@@ -370,7 +457,9 @@ fn result(r: &Ridge, ratio: f64, o: &RidgeOptions, loading: &str, evals: usize, 
         bending_over_stretching: be / st,
         force_evaluations: evals,
         residual,
-        focusing_slope: r.focusing().0,
+        focusing_slope: f.slope,
+        focusing_window: f.window,
+        focusing_slope_sheet: f.sheet_slope,
         sag: r.sag(),
         model: o.model.clone(),
         plastic_work: r.sim.plastic_work(),
@@ -432,10 +521,12 @@ pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool)
     let mut sink = Sink::new(out, overwrite)?;
     let mut results = Vec::new();
     let mut curves = Vec::new();
+    let mut snapshots = Vec::new();
     for &ratio in &o.ratios {
         if o.loading != "dynamic" {
             let (r, res) = run_quasi_static(ratio, o)?;
-            curves.push((ratio, r.focusing().1));
+            curves.push((ratio, r.focusing().curve));
+            snapshots.push((ratio, r.snapshot()));
             results.push(res);
         }
         if o.loading != "quasistatic" {
@@ -457,19 +548,20 @@ pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool)
     );
     let _ = writeln!(
         t,
-        "{:>7} {:>11} {:>12} {:>10} {:>7} {:>9} {:>9} {:>9}",
-        "X/h", "loading", "E/κ", "E/κ(X/h)^⅓φ^⁷ᐟ³", "B/S", "φ_A slope", "sag/X", "force ev."
+        "{:>7} {:>11} {:>12} {:>10} {:>7} {:>9} {:>9} {:>9} {:>9}",
+        "X/h", "loading", "E/κ", "E/κ(X/h)^⅓φ^⁷ᐟ³", "B/S", "φ_A ridge", "φ_A sheet", "sag/X", "force ev."
     );
     for r in &results {
         let _ = writeln!(
             t,
-            "{:>7.1} {:>11} {:>12.4} {:>16.4} {:>7.3} {:>9.3} {:>9.4} {:>9}",
+            "{:>7.1} {:>11} {:>12.4} {:>16.4} {:>7.3} {:>9.3} {:>9.3} {:>9.4} {:>9}",
             r.x_over_h,
             r.loading,
             r.energy_over_kappa,
             r.scaled_energy,
             r.bending_over_stretching,
             r.focusing_slope,
+            r.focusing_slope_sheet,
             r.sag,
             r.force_evaluations
         );
@@ -485,6 +577,10 @@ pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool)
             );
         }
     }
+    let _ = writeln!(
+        t,
+        "φ_A ridge: the slope of log φ_A vs log ε over the ridge's densities (middle of the ridge line to 4 lattice constants from a held side; theory −5/4); φ_A sheet: over area fractions 1–30 % of the free sheet"
+    );
     // The energy exponent from the quasi-static runs, else the dynamic ones.
     let mut qs: Vec<&RidgeResult> = results.iter().filter(|r| r.loading == "quasistatic").collect();
     if qs.len() < 2 {
@@ -530,6 +626,9 @@ pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool)
                 r.scaled_energy,
                 r.bending_over_stretching,
                 r.focusing_slope,
+                r.focusing_window[0],
+                r.focusing_window[1],
+                r.focusing_slope_sheet,
                 r.sag,
                 r.force_evaluations as f64,
                 r.residual,
@@ -550,6 +649,9 @@ pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool)
                 "scaled_energy",
                 "b_over_s",
                 "focusing_slope",
+                "focusing_eps_mid_J_per_m2",
+                "focusing_eps_vertex_J_per_m2",
+                "focusing_slope_sheet",
                 "sag_over_x",
                 "force_evaluations",
                 "residual_k_over_a",
@@ -566,6 +668,9 @@ pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool)
             &format!("focusing_xh{ratio}.csv"),
             csv(&["energy_density_J_per_m2", "area_fraction"], &rows).as_bytes(),
         )?;
+    }
+    for (ratio, doc) in &snapshots {
+        sink.write(&format!("ridge_xh{ratio}.vtu"), doc.as_bytes())?;
     }
     sink.write("ridge.json", serde_json::to_string_pretty(&summary).unwrap().as_bytes())?;
     t.push_str(&sink.footer());
