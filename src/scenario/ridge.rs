@@ -276,12 +276,10 @@ impl Ridge {
     pub fn focusing(&self) -> Focusing {
         let s = &self.sim;
         let a = self.lat.lattice_constant;
-        let node_area = 3f64.sqrt() / 2.0 * a.powi(2);
-        let e = s.node_elastic_energies();
-        let mut dens: Vec<f64> = (0..e.len())
-            .filter(|&i| !self.held[i])
-            .map(|i| e[i] / node_area)
-            .filter(|d| *d > 0.0)
+        let node_dens = self.energy_densities();
+        let mut dens: Vec<f64> = (0..node_dens.len())
+            .filter(|&i| !self.held[i] && node_dens[i] > 0.0)
+            .map(|i| node_dens[i])
             .collect();
         dens.sort_by(|a, b| b.total_cmp(a));
         let n = dens.len() as f64;
@@ -298,7 +296,7 @@ impl Ridge {
             (0..s.x0.len())
                 .filter(|&i| s.x0[i].y.abs() < 1e-9 * self.x_len && !self.held[i])
                 .min_by(|&p, &q| (s.x0[p].x - x).abs().total_cmp(&(s.x0[q].x - x).abs()))
-                .map(|i| e[i] / node_area)
+                .map(|i| node_dens[i])
                 .unwrap_or(f64::NAN)
         };
         let (lo, hi) =
@@ -334,6 +332,16 @@ pub struct Focusing {
 }
 
 impl Ridge {
+    /// Elastic energy per node over the node's lattice area (J/m²), zero on
+    /// the held nodes.
+    pub fn energy_densities(&self) -> Vec<f64> {
+        let node_area = 3f64.sqrt() / 2.0 * self.lat.lattice_constant.powi(2);
+        let e = self.sim.node_elastic_energies();
+        (0..e.len())
+            .map(|i| if self.held[i] { 0.0 } else { e[i] / node_area })
+            .collect()
+    }
+
     /// The relaxed ridge as a .vtu document: the node positions with the
     /// energy density the focusing curve is built from (`energy_density`,
     /// J/m², zero on held nodes), `held` (1 on the clamped nodes) and
@@ -341,11 +349,7 @@ impl Ridge {
     /// vertices on the held sides x = ±X/2).
     pub fn snapshot(&self) -> String {
         let s = &self.sim;
-        let node_area = 3f64.sqrt() / 2.0 * self.lat.lattice_constant.powi(2);
-        let e = s.node_elastic_energies();
-        let dens: Vec<f64> = (0..e.len())
-            .map(|i| if self.held[i] { 0.0 } else { e[i] / node_area })
-            .collect();
+        let dens = self.energy_densities();
         let held: Vec<f64> = self.held.iter().map(|&h| if h { 1.0 } else { 0.0 }).collect();
         crate::output::vtk::vtu(
             &s.x,
