@@ -16,6 +16,7 @@ fn ridge_options(scale: f64) -> RidgeOptions {
     RidgeOptions {
         ratios: vec![25.0, 50.0, 100.0],
         nodes: ((40.0 * scale).round() as usize).max(12),
+        quiet: true,
         ..RidgeOptions::default()
     }
 }

@@ -72,6 +72,10 @@ pub struct RidgeOptions {
     /// uses 0.01; none: elastic).
     #[arg(long, allow_negative_numbers = true)]
     pub yield_stress: Option<f64>,
+    /// No per-increment progress line on stderr.
+    #[serde(skip)]
+    #[arg(skip)]
+    pub quiet: bool,
 }
 
 impl Default for RidgeOptions {
@@ -88,6 +92,7 @@ impl Default for RidgeOptions {
             clamp_columns: 2,
             model: "seung".into(),
             yield_stress: None,
+            quiet: false,
         }
     }
 }
@@ -389,7 +394,23 @@ pub fn run_quasi_static(ratio: f64, o: &RidgeOptions) -> Result<(Ridge, RidgeRes
     let times: Vec<f64> = (1..=o.increments)
         .map(|i| r.ramp_time * i as f64 / o.increments as f64)
         .collect();
-    let states = super::quasi_static(&mut r.sim, &times, o.tolerance * f_unit, 2_000_000, |_, _| {})?;
+    let clock = std::time::Instant::now();
+    let mut done = 0;
+    let mut so_far = 0;
+    let states = super::quasi_static(&mut r.sim, &times, o.tolerance * f_unit, 2_000_000, |_, q| {
+        done += 1;
+        so_far += q.iterations + 1;
+        if !o.quiet {
+            eprintln!(
+                "ridge X/h = {ratio}: increment {done}/{}, φ = {:.4} rad, {so_far} force evaluations, residual {:.2e} K/a{}, {:.1} s",
+                o.increments,
+                o.phi * done as f64 / o.increments as f64,
+                q.max_force / f_unit,
+                if q.converged { "" } else { " (not converged)" },
+                clock.elapsed().as_secs_f64()
+            );
+        }
+    })?;
     let last = states.last().unwrap();
     if !last.converged {
         return Err(ScenarioError::Failed(format!(
