@@ -110,7 +110,7 @@ pub fn ridge(ctx: &mut Ctx) -> Result<Page, ReproError> {
         configs: vec![("config.toml".into(), "ridge options".into())],
         notes: vec![
             "The exponent is resolution-limited at these sizes: at X/h = 100, 80 instead of 40 lattice constants raise E by 11 % (README, 3D confinement scenarios).".into(),
-            "B/S is high because the held sides force a sharp V (one hinge line) near the vertices.".into(),
+            "B/S is high at these lengths because the held sides force a sharp V (one hinge line) near the vertices. It falls with length: the beam sheet at the thesis' X/h = 1100 gives 6.38 and 6.81 with 80 and 120 lattice constants, against the thesis' ≈ 6.3 there (README, 3D confinement scenarios).".into(),
         ],
         ..Default::default()
     })
