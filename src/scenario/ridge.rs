@@ -256,12 +256,17 @@ impl Ridge {
     /// x = 0) above the line between the vertices (towards the inside of the
     /// V, which rounds the crease), in units of X.
     pub fn sag(&self) -> f64 {
-        let s = &self.sim;
-        let i = (0..s.x0.len())
-            .filter(|&i| s.x0[i].y.abs() < 1e-9 * self.x_len)
-            .min_by(|&a, &b| s.x0[a].x.abs().total_cmp(&s.x0[b].x.abs()))
-            .unwrap();
-        s.x[i].z / self.x_len
+        let i = self.ridge_line_node(0.0).expect("the lattice has a row on y = 0");
+        self.sim.x[i].z / self.x_len
+    }
+
+    /// The free node on the ridge line (the row y = 0 of the flat sheet)
+    /// nearest to `x`.
+    fn ridge_line_node(&self, x: f64) -> Option<usize> {
+        let x0 = &self.sim.x0;
+        (0..x0.len())
+            .filter(|&i| x0[i].y.abs() < 1e-9 * self.x_len && !self.held[i])
+            .min_by(|&p, &q| (x0[p].x - x).abs().total_cmp(&(x0[q].x - x).abs()))
     }
 
     /// Energy focusing (thesis fig. 4.2): φ_A(ε), the area fraction of the
@@ -297,13 +302,7 @@ impl Ridge {
         };
         let sheet_slope = fit(&|(_, f)| *f >= 0.01 && *f <= 0.3);
         // The ridge line (y = 0): the node nearest x, its density.
-        let on_line = |x: f64| {
-            (0..s.x0.len())
-                .filter(|&i| s.x0[i].y.abs() < 1e-9 * self.x_len && !self.held[i])
-                .min_by(|&p, &q| (s.x0[p].x - x).abs().total_cmp(&(s.x0[q].x - x).abs()))
-                .map(|i| node_dens[i])
-                .unwrap_or(f64::NAN)
-        };
+        let on_line = |x: f64| self.ridge_line_node(x).map_or(f64::NAN, |i| node_dens[i]);
         let (lo, hi) =
             s.x0.iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.x), h.max(p.x)));
