@@ -374,7 +374,16 @@ pub struct Output {
     /// Steps between checkpoints; default: the snapshot interval.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub checkpoint_interval: Option<u64>,
+    /// Wall-clock seconds between rewrites of `timeseries.csv` on disk
+    /// (default 10; 0: at every row). The file is also rewritten at every
+    /// snapshot, checkpoint and at the end. Changes when the file is
+    /// written, never what it holds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flush_seconds: Option<f64>,
 }
+
+/// Default of `output.flush_seconds`.
+pub const DEFAULT_FLUSH_SECONDS: f64 = 10.0;
 fn yes() -> bool {
     true
 }
@@ -1542,6 +1551,15 @@ impl Config {
         };
         if self.output.checkpoint_interval == Some(0) {
             return Err(invalid("output.checkpoint_interval", 0, "must be ≥ 1 step"));
+        }
+        if let Some(f) = self.output.flush_seconds
+            && !(f.is_finite() && f >= 0.0)
+        {
+            return Err(invalid(
+                "output.flush_seconds",
+                f,
+                "must be a finite number of seconds ≥ 0 (0: at every time-series row)",
+            ));
         }
         // Why heated steps could not be Metropolis-judged here, if so.
         let unjudgeable = if self.model.kind == "beam" {

@@ -8,7 +8,7 @@ use crate::sim::Simulation;
 use glam::DVec3;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
@@ -191,12 +191,21 @@ struct Observer {
     snapshots: bool,
     config_digest: u64,
     sheet_digest: u64,
+    /// `output.flush_seconds`: a row older than this on disk is flushed.
+    flush_every: Duration,
+    last_flush: Instant,
 }
 
 /// The identity of the sheet of `sim` stored in checkpoints (see
 /// [`crate::checkpoint::sheet_digest`]).
 fn sheet_digest(sim: &Simulation, d: &Derived) -> u64 {
     crate::checkpoint::sheet_digest(&sim.x0, &sim.topo.triangles, d.sheet_mesh.is_some())
+}
+
+/// `output.flush_seconds` (validated finite and ≥ 0).
+fn flush_every(cfg: &Config) -> Duration {
+    let s = cfg.output.flush_seconds.unwrap_or(crate::config::DEFAULT_FLUSH_SECONDS);
+    Duration::try_from_secs_f64(s).unwrap_or(Duration::MAX)
 }
 
 impl Observer {
@@ -248,12 +257,18 @@ impl Observer {
             fmt_f64(s.plastic_work())
         )
         .expect("writing to a String");
+        // Wall-clock timed: when the file is rewritten, never what it holds.
+        if self.last_flush.elapsed() >= self.flush_every {
+            self.flush()?;
+        }
         Ok(())
     }
 
     fn flush(&mut self) -> Result<(), RunError> {
         let p = self.dir.join("timeseries.csv");
-        output::write_atomic(&p, self.csv.as_bytes()).map_err(io(&p))
+        output::write_atomic(&p, self.csv.as_bytes()).map_err(io(&p))?;
+        self.last_flush = Instant::now();
+        Ok(())
     }
 
     fn checkpoint(&mut self, s: &Simulation) -> Result<(), RunError> {
@@ -472,6 +487,8 @@ pub fn run(cfg: &Config, d: &Derived, dir: &Path, opts: &RunOptions) -> Result<S
         snapshots: cfg.output.snapshots,
         config_digest: digest(&resolved),
         sheet_digest: sheet_digest(&sim, d),
+        flush_every: flush_every(cfg),
+        last_flush: Instant::now(),
     };
     obs.row(&sim)?;
     obs.snapshot(&sim)?;
@@ -672,6 +689,8 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary, RunError> {
         snapshots: cfg.output.snapshots,
         config_digest: ck.config_digest,
         sheet_digest: ck.sheet_digest,
+        flush_every: flush_every(&cfg),
+        last_flush: Instant::now(),
     };
     obs.flush()?;
     if !opts.quiet {

@@ -67,6 +67,12 @@ fn bad_configs_are_refused_with_the_key_and_exit_status_2() {
         ("friction", "# friction = 0.0", "friction = -1.0 #", "contacts.friction"),
         ("adhesion", "# adhesion = 0.0", "adhesion = nan #", "contacts.adhesion"),
         (
+            "flush",
+            "# flush_seconds = 10",
+            "flush_seconds = -1.0 #",
+            "output.flush_seconds",
+        ),
+        (
             "sphere-friction",
             "kind = \"triangles\"",
             "kind = \"spheres\"\nfriction = 0.2",

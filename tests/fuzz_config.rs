@@ -65,6 +65,7 @@ const SECTIONS: &[(&str, &[&str])] = &[
             "snapshot_interval",
             "snapshots",
             "checkpoint_interval",
+            "flush_seconds",
         ],
     ),
     ("run", &["max_steps"]),

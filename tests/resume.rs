@@ -46,6 +46,51 @@ fn assert_same_outputs(a: &Path, b: &Path) {
     assert!(common::assert_same_outputs(a, b) > 5);
 }
 
+/// `output.flush_seconds = 0`: the time series on disk grows row by row
+/// while the run is still going, with no snapshot or checkpoint due before
+/// the end (before, it was written only at snapshots).
+#[test]
+fn the_time_series_is_flushed_on_wall_time_between_snapshots() {
+    let text = include_str!("../examples/crumple.toml")
+        .replacen("nodes_across = 56", "nodes_across = 30", 1)
+        .replacen("side = 5.5e-3", "side = 2.9e-3", 1)
+        .replacen(
+            "# snapshot_interval = 5000",
+            "snapshot_interval = 1000000000\ncheckpoint_interval = 1000000000\ntimeseries_interval = 20\nflush_seconds = 0 #",
+            1,
+        );
+    let cfg = std::env::temp_dir().join(format!("crumple-flush-{}.toml", std::process::id()));
+    std::fs::write(&cfg, text).unwrap();
+    let d = tmp("flush");
+    let mut child = bin()
+        .args(["run", "--quiet", cfg.to_str().unwrap(), "-o"])
+        .arg(&d)
+        .spawn()
+        .unwrap();
+    // 53 052 steps: 2654 rows at the end. A file with more than the
+    // initial row but fewer than half the final rows was written mid-run
+    // (the final flush comes a moment before the process exits, so "still
+    // running" alone would not tell).
+    let t0 = Instant::now();
+    let mut partial = Vec::new();
+    while t0.elapsed() < Duration::from_secs(120) && child.try_wait().unwrap().is_none() {
+        let lines = std::fs::read_to_string(d.join("timeseries.csv")).map_or(0, |t| t.lines().count());
+        if lines > 2 && lines < 1300 {
+            partial.push(lines);
+        }
+        if partial.len() >= 3 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(
+        partial.len() >= 3 && partial.windows(2).all(|w| w[0] <= w[1]),
+        "partial time series seen while the run went (lines): {partial:?}"
+    );
+}
+
 #[test]
 fn stop_and_resume_with_other_thread_counts_is_bit_identical() {
     let cfg = small_config();
