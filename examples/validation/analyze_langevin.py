@@ -32,9 +32,13 @@ With --fold-holds, each RUN folder is a folded adhesive sheet held at one
 temperature (fold_hold.toml): E_A/(W A/2) averaged over each tenth of the
 hold, the last value, and bound/open (open: the last tenth's mean above
 −5 % of the first row's value), beside W h²/κ and T/T*, sorted by W then T;
-then, per W, the warmest bound and the coolest open hold (the opening's
-bracket), also in units of √(κWh²) (the thesis' T* is 2 of them at every W;
-fold_hold_Whalf/_W2/_W4.toml scan W).
+beside W h²/κ, the fold's size L/L* (L = sheet.diagonal, else the diagonal
+of a hexagon of the sheet's area; L* = 3π√(3κ/2W), the thesis' smallest
+stable fold) and the node
+count, sorted by W, L/L*, nodes, then T; then, per such series, the warmest
+bound and the coolest open hold (the opening's bracket), also in units of
+√(κWh²) (the thesis' T* is 2 of them at every W; fold_hold_Whalf/_W2/_W4.toml
+scan W at L/h = 50, fold_hold_Whalf_L71/_W2_L35.toml at L/L* = 2.2).
 """
 
 import csv
@@ -153,9 +157,17 @@ def fold_hold(run):
         tenths.append(sum(seg) / len(seg) if seg else float("nan"))
     temp = rows[-1]["bath_temperature"] / kappa
     state = "open" if tenths[-1] > 0.05 * ea[0] else "bound"
+    diagonal = cfg.get("sheet", {}).get("diagonal") or math.sqrt(8.0 * area / (3.0 * math.sqrt(3.0)))
+    l_star = 3.0 * math.pi * math.sqrt(3.0 * kappa / (2.0 * w))
     return {"run": run, "T": temp, "T_over_Tstar": temp * kappa / tstar, "hold_ms": end * 1e3,
             "tenths": tenths, "last": ea[-1], "first": ea[0], "state": state,
-            "W_h2_over_kappa": (tstar / (2 * kappa)) ** 2}
+            "W_h2_over_kappa": (tstar / (2 * kappa)) ** 2,
+            "L_over_Lstar": diagonal / l_star, "nodes": int(cfg["derived"].get("nodes", 0))}
+
+
+def series(o):
+    """The W, fold size and lattice a fold hold belongs to."""
+    return (round(o["W_h2_over_kappa"], 3), round(o["L_over_Lstar"], 2), o["nodes"])
 
 
 def confined(run):
@@ -193,21 +205,23 @@ def main():
             print(f"{run:<40} {fmt(h):>10} {fmt(st):>8} {fmt(b8):>6} {fin:6.3f}")
         return
     if len(sys.argv) >= 3 and sys.argv[1] == "--fold-holds":
-        holds = sorted((fold_hold(run) for run in sys.argv[2:]), key=lambda o: (o["W_h2_over_kappa"], o["T"]))
-        print(f"{'run':<28} {'Wh²/κ':>6} {'T/κ':>5} {'T/T*':>5} {'ms':>5}  E_A/(WA/2) by tenths of the hold{'':<24} {'last':>6}  state")
+        holds = sorted((fold_hold(run) for run in sys.argv[2:]), key=lambda o: (series(o), o["T"]))
+        print(f"{'run':<28} {'Wh²/κ':>6} {'L/L*':>5} {'nodes':>5} {'T/κ':>5} {'T/T*':>5} {'ms':>5}  E_A/(WA/2) by tenths of the hold{'':<24} {'last':>6}  state")
         for o in holds:
             tn = " ".join(f"{v:5.2f}" for v in o["tenths"])
-            print(f"{o['run']:<28} {o['W_h2_over_kappa']:6.3f} {o['T']:5.2f} {o['T_over_Tstar']:5.2f} {o['hold_ms']:5.2f}  {tn} {o['last']:6.2f}  {o['state']}")
-        # Per adhesion strength: the opening lies between the warmest bound
-        # hold and the coolest open one, given also in units of √(κWh²)
-        # (the thesis: T* ≈ 2√(κWh²), i.e. 2 in these units at every W).
-        for w in sorted({o["W_h2_over_kappa"] for o in holds}):
-            group = [o for o in holds if o["W_h2_over_kappa"] == w]
+            print(f"{o['run']:<28} {o['W_h2_over_kappa']:6.3f} {o['L_over_Lstar']:5.2f} {o['nodes']:5d} {o['T']:5.2f} {o['T_over_Tstar']:5.2f} {o['hold_ms']:5.2f}  {tn} {o['last']:6.2f}  {o['state']}")
+        # Per series (adhesion strength, fold size, lattice): the opening
+        # lies between the warmest bound hold and the coolest open one,
+        # given also in units of √(κWh²) (the thesis: T* ≈ 2√(κWh²), i.e. 2
+        # in these units at every W).
+        for key in sorted({series(o) for o in holds}):
+            w, size, nodes = key
+            group = [o for o in holds if series(o) == key]
             bound = max((o["T"] for o in group if o["state"] == "bound"), default=None)
             opened = min((o["T"] for o in group if o["state"] == "open"), default=None)
             unit = math.sqrt(w)  # √(κWh²)/κ
             fmt = lambda v: "–" if v is None else f"{v:.3f} κ ({v / unit:.2f} √(κWh²))"
-            print(f"Wh²/κ = {w:.3f}: bound up to {fmt(bound)}, open from {fmt(opened)}   [T* = 2√(κWh²) = {2 * unit:.3f} κ]")
+            print(f"Wh²/κ = {w:.3f}, L/L* = {size:.2f}, {nodes} nodes: bound up to {fmt(bound)}, open from {fmt(opened)}   [T* = 2√(κWh²) = {2 * unit:.3f} κ]")
         return
     if len(sys.argv) != 2:
         print(__doc__)
