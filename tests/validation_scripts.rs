@@ -70,12 +70,17 @@ fn fold_holds_are_told_bound_or_open_by_their_last_tenth() {
     // The weak adhesion on a sheet of 4× the area (L/L* doubled): its own
     // series, bound at 1.1 κ where the smaller fold opens.
     let big = fold_run_sized(&root, "big", 2343.75, 6e-5, 1.1, |_| -0.6);
+    // Open with a few per cent left in passing self-contacts (−0.04 of
+    // W A/2), from a first row of −0.7: open by the W A/2 rule (a rule
+    // relative to the first row, −5 % of −0.7 = −0.035, would call it bound).
+    let residual = fold_run(&root, "residual", 2343.75, 0.95, |f| if f == 0.0 { -0.7 } else { -0.04 });
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/validation/analyze_langevin.py");
     let out = Command::new(py)
         .arg(&script)
         .arg("--fold-holds")
         .arg(&open)
         .arg(&big)
+        .arg(&residual)
         .arg(&bound)
         .args(&strong)
         .output()
@@ -83,8 +88,8 @@ fn fold_holds_are_told_bound_or_open_by_their_last_tenth() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
     let lines: Vec<&str> = text.lines().collect();
-    // Header, six holds, one bracket line per series (W, L/L*, nodes).
-    assert_eq!(lines.len(), 10, "{text}");
+    // Header, seven holds, one bracket line per series (W, L/L*, nodes).
+    assert_eq!(lines.len(), 11, "{text}");
     // L/L* = L/(3π√(3κ/2W)), L the diagonal of a hexagon of the area:
     // 2.08 for the small sheet at W = κ/(4h²), 4.16 for the big one and for
     // the small sheet at 4W.
@@ -95,34 +100,38 @@ fn fold_holds_are_told_bound_or_open_by_their_last_tenth() {
     );
     assert!(lines[1].contains("-0.50"), "{text}");
     assert!(
-        lines[2].trim_end().ends_with("open") && lines[2].contains(" 2.08   469  1.10  1.10 "),
+        lines[2].contains("/residual ") && lines[2].contains(" 0.95  0.95 ") && lines[2].ends_with("open"),
+        "{text}"
+    );
+    assert!(
+        lines[3].trim_end().ends_with("open") && lines[3].contains(" 2.08   469  1.10  1.10 "),
         "{text}"
     );
     // The first tenth of the opening run: mean of −(1 − f/0.3) over f = 0 … 0.09.
     let first: f64 = (0..10).map(|k| -(1.0 - k as f64 / 100.0 / 0.3)).sum::<f64>() / 10.0;
-    assert!(lines[2].contains(&format!("{first:5.2}")), "{first:.2}: {text}");
+    assert!(lines[3].contains(&format!("{first:5.2}")), "{first:.2}: {text}");
     assert!(
-        lines[3].contains("/big ") && lines[3].contains(" 4.16   469  1.10 ") && lines[3].ends_with("bound"),
+        lines[4].contains("/big ") && lines[4].contains(" 4.16   469  1.10 ") && lines[4].ends_with("bound"),
         "{text}"
     );
     // The strong holds come after the weak ones (sorted by W, then T).
-    assert!(lines[4].contains("strong_a") && lines[6].contains("strong_c"), "{text}");
-    assert!(lines[4].contains(" 1.000 ") && lines[4].contains(" 0.90 "), "{text}");
-    // Brackets: W h²/κ = 0.25 bound to 0.8 κ, open from 1.1 κ (√(κWh²) = κ/2);
+    assert!(lines[5].contains("strong_a") && lines[7].contains("strong_c"), "{text}");
+    assert!(lines[5].contains(" 1.000 ") && lines[5].contains(" 0.90 "), "{text}");
+    // Brackets: W h²/κ = 0.25 bound to 0.8 κ, open from 0.95 κ (√(κWh²) = κ/2);
     // the big sheet bound to 1.1 κ; W h²/κ = 1 bound to 2.2 κ, open from
     // 2.6 κ (√(κWh²) = κ).
     assert_eq!(
-        lines[7],
-        "Wh²/κ = 0.250, L/L* = 2.08, 469 nodes: bound up to 0.800 κ (1.60 √(κWh²)), open from 1.100 κ (2.20 √(κWh²))   [T* = 2√(κWh²) = 1.000 κ]",
-        "{text}"
-    );
-    assert_eq!(
         lines[8],
-        "Wh²/κ = 0.250, L/L* = 4.16, 469 nodes: bound up to 1.100 κ (2.20 √(κWh²)), open from –   [T* = 2√(κWh²) = 1.000 κ]",
+        "Wh²/κ = 0.250, L/L* = 2.08, 469 nodes: bound up to 0.800 κ (1.60 √(κWh²)), open from 0.950 κ (1.90 √(κWh²))   [T* = 2√(κWh²) = 1.000 κ]",
         "{text}"
     );
     assert_eq!(
         lines[9],
+        "Wh²/κ = 0.250, L/L* = 4.16, 469 nodes: bound up to 1.100 κ (2.20 √(κWh²)), open from –   [T* = 2√(κWh²) = 1.000 κ]",
+        "{text}"
+    );
+    assert_eq!(
+        lines[10],
         "Wh²/κ = 1.000, L/L* = 4.16, 469 nodes: bound up to 2.200 κ (2.20 √(κWh²)), open from 2.600 κ (2.60 √(κWh²))   [T* = 2√(κWh²) = 2.000 κ]",
         "{text}"
     );

@@ -31,14 +31,15 @@ table of the crumpling temperatures is printed (a seed, size or ramp scan).
 With --fold-holds, each RUN folder is a folded adhesive sheet held at one
 temperature (fold_hold.toml): E_A/(W A/2) averaged over each tenth of the
 hold, the last value, and bound/open (open: the last tenth's mean above
-−5 % of the first row's value), beside W h²/κ and T/T*, sorted by W then T;
-beside W h²/κ, the fold's size L/L* (L = sheet.diagonal, else the diagonal
-of a hexagon of the sheet's area; L* = 3π√(3κ/2W), the thesis' smallest
-stable fold) and the node
-count, sorted by W, L/L*, nodes, then T; then, per such series, the warmest
-bound and the coolest open hold (the opening's bracket), also in units of
-√(κWh²) (the thesis' T* is 2 of them at every W; fold_hold_Whalf/_W2/_W4.toml
-scan W at L/h = 50, fold_hold_Whalf_L71/_W2_L35.toml at L/L* = 2.2).
+−0.05, i.e. less than 5 % of a perfect half-over-half fold's adhesion
+W A/2 is left; a hot open sheet keeps a few per cent in passing
+self-contacts), beside W h²/κ, the fold's size L/L* (L = sheet.diagonal,
+else the diagonal of a hexagon of the sheet's area; L* = 3π√(3κ/2W), the
+thesis' smallest stable fold), the node count and T/T*, sorted by W, L/L*,
+nodes, then T; then, per such series, the warmest bound and the coolest
+open hold (the opening's bracket), also in units of √(κWh²) (the thesis' T*
+is 2 of them at every W; fold_hold_Whalf/_W2/_W4.toml scan W at L/h = 50,
+fold_hold_Whalf_L71/_W2_L35.toml at L/L* = 2.2).
 """
 
 import csv
@@ -156,7 +157,7 @@ def fold_hold(run):
         seg = [e for x, e in zip(t, ea) if k * end / 10 <= x < (k + 1) * end / 10 or (k == 9 and x == end)]
         tenths.append(sum(seg) / len(seg) if seg else float("nan"))
     temp = rows[-1]["bath_temperature"] / kappa
-    state = "open" if tenths[-1] > 0.05 * ea[0] else "bound"
+    state = "open" if tenths[-1] > -0.05 else "bound"
     diagonal = cfg.get("sheet", {}).get("diagonal") or math.sqrt(8.0 * area / (3.0 * math.sqrt(3.0)))
     l_star = 3.0 * math.pi * math.sqrt(3.0 * kappa / (2.0 * w))
     return {"run": run, "T": temp, "T_over_Tstar": temp * kappa / tstar, "hold_ms": end * 1e3,
