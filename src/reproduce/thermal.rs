@@ -264,7 +264,7 @@ pub fn unbinding(ctx: &mut Ctx) -> Result<Page, ReproError> {
     let f1 = ctx.chart("adhesion_vs_t", &c, "E_A/(WA/2) vs T/T*, bins of 0.1 κ")?;
     let mut notes = status_note(&ms);
     notes.push("W L²/κ = 625 here (10⁵ in the thesis) and L ≈ 2.2 L*: this measures the opening of a small, marginally stable fold, not the renormalised unbinding transition (README, Validation: thermal membranes). The ramp makes the opening temperature an upper estimate: over 2.6 ms this fold opened at 1.25 T*, over the config's 10.4 ms at 1.05 T* (session 10); a still slower ramp was not run.".into());
-    notes.push("This agreement is at one W. Held at fixed T (fold_hold*.toml, session 13) the same fold at W h²/κ = 0.125, 0.25, 0.5 opens at 0.50–0.64, 0.90–0.95 and 1.1–1.3 T*: the opening grows about linearly in W (T ≈ 3.6 W h² on this a = 2h lattice), not as √W (README, Validation: thermal membranes).".into());
+    notes.push("This run is at one W. Held at fixed T with the whole fold scaled by √(κ/W) (fold_hold_Whalf_L71.toml, fold_hold.toml, fold_hold_W2_L35.toml: L/L* = 2.17 at every W; session 14), the fold opens at 0.95–1.0, 0.90–0.95 and 0.90–0.95 T* for W h²/κ = 0.125, 0.25 and 0.5: T* ∝ √W holds there. At a fixed L/h = 50 instead (session 13) the opening moved with the fold's size L/L* (0.50–0.64 T* at L/L* = 1.5, 1.1–1.3 T* at 3.1), which had looked like a linear law in W (README, Validation: thermal membranes).".into());
     Ok(Page {
         title: "fold unbinding temperature (fig. 5.4)".into(),
         summary: "A hexagonal membrane started folded once (sheet.fold), adhesive with W = κ/(4h²) so that 2√(κWh²) = κ, heated 0 → 1.6κ; the adhesion energy vs T and the temperature at which the fold opens.".into(),
