@@ -12,22 +12,35 @@ fn tmp(name: &str) -> PathBuf {
     common::tmp("resume", name)
 }
 
-/// A small crumpling run (~1000 nodes, ~56k steps, a few seconds) with
-/// frequent snapshots and checkpoints, and friction (so that the friction
-/// anchors must survive the checkpoints).
-fn small_config() -> PathBuf {
-    let text = include_str!("../examples/crumple.toml")
-        .replacen("# friction = 0.0", "friction = 0.3 #", 1)
+/// The default config shrunk to a small crumpling run (~1000 nodes, ~56k
+/// steps, a few seconds), its `# snapshot_interval = 5000` line replaced by
+/// `output`, written to a temporary file named by `name`.
+fn small_config_with(name: &str, friction: bool, output: &str) -> PathBuf {
+    let mut text = include_str!("../examples/crumple.toml")
         .replacen("nodes_across = 56", "nodes_across = 30", 1)
         .replacen("side = 5.5e-3", "side = 2.9e-3", 1)
-        .replacen(
-            "# snapshot_interval = 5000",
-            "snapshot_interval = 4000\ncheckpoint_interval = 1500 #",
-            1,
-        );
-    let p = std::env::temp_dir().join(format!("crumple-resume-{}.toml", std::process::id()));
+        .replacen("# snapshot_interval = 5000", output, 1);
+    if friction {
+        text = text.replacen("# friction = 0.0", "friction = 0.3 #", 1);
+    }
+    let p = std::env::temp_dir().join(format!("crumple-{name}-{}.toml", std::process::id()));
     std::fs::write(&p, text).unwrap();
     p
+}
+
+/// A small crumpling run with frequent snapshots and checkpoints, and
+/// friction (so that the friction anchors must survive the checkpoints).
+fn small_config() -> PathBuf {
+    small_config_with("resume", true, "snapshot_interval = 4000\ncheckpoint_interval = 1500 #")
+}
+
+/// `crumple run --quiet CFG -o DIR`, started.
+fn spawn_run(cfg: &Path, d: &Path) -> std::process::Child {
+    bin()
+        .args(["run", "--quiet", cfg.to_str().unwrap(), "-o"])
+        .arg(d)
+        .spawn()
+        .unwrap()
 }
 
 fn run_full(cfg: &Path, name: &str) -> PathBuf {
@@ -51,22 +64,13 @@ fn assert_same_outputs(a: &Path, b: &Path) {
 /// the end (before, it was written only at snapshots).
 #[test]
 fn the_time_series_is_flushed_on_wall_time_between_snapshots() {
-    let text = include_str!("../examples/crumple.toml")
-        .replacen("nodes_across = 56", "nodes_across = 30", 1)
-        .replacen("side = 5.5e-3", "side = 2.9e-3", 1)
-        .replacen(
-            "# snapshot_interval = 5000",
-            "snapshot_interval = 1000000000\ncheckpoint_interval = 1000000000\ntimeseries_interval = 20\nflush_seconds = 0 #",
-            1,
-        );
-    let cfg = std::env::temp_dir().join(format!("crumple-flush-{}.toml", std::process::id()));
-    std::fs::write(&cfg, text).unwrap();
+    let cfg = small_config_with(
+        "flush",
+        false,
+        "snapshot_interval = 1000000000\ncheckpoint_interval = 1000000000\ntimeseries_interval = 20\nflush_seconds = 0 #",
+    );
     let d = tmp("flush");
-    let mut child = bin()
-        .args(["run", "--quiet", cfg.to_str().unwrap(), "-o"])
-        .arg(&d)
-        .spawn()
-        .unwrap();
+    let mut child = spawn_run(&cfg, &d);
     // 53 052 steps: 2654 rows at the end. A file with more than the
     // initial row but fewer than half the final rows was written mid-run
     // (the final flush comes a moment before the process exits, so "still
@@ -132,11 +136,7 @@ fn sigint_and_sigterm_write_a_checkpoint_and_exit_130_then_resume_exactly() {
     let full = run_full(&cfg, "full-b");
     for (name, sig) in [("sigint", libc::SIGINT), ("sigterm", libc::SIGTERM)] {
         let d = tmp(name);
-        let mut child = bin()
-            .args(["run", "--quiet", cfg.to_str().unwrap(), "-o"])
-            .arg(&d)
-            .spawn()
-            .unwrap();
+        let mut child = spawn_run(&cfg, &d);
         // Wait until the run is under way.
         let t0 = Instant::now();
         while !d.join("snapshots").join("snap_000004000.vtu").exists() {
