@@ -73,7 +73,13 @@ fn fold_holds_are_told_bound_or_open_by_their_last_tenth() {
     // Open with a few per cent left in passing self-contacts (−0.04 of
     // W A/2), from a first row of −0.7: open by the W A/2 rule (a rule
     // relative to the first row, −5 % of −0.7 = −0.035, would call it bound).
-    let residual = fold_run(&root, "residual", 2343.75, 0.95, |f| if f == 0.0 { -0.7 } else { -0.04 });
+    let residual = fold_run(
+        &root,
+        "residual",
+        2343.75,
+        0.95,
+        |f| if f == 0.0 { -0.7 } else { -0.04 },
+    );
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/validation/analyze_langevin.py");
     let out = Command::new(py)
         .arg(&script)
