@@ -161,7 +161,7 @@ def fold_hold(run):
     diagonal = cfg.get("sheet", {}).get("diagonal") or math.sqrt(8.0 * area / (3.0 * math.sqrt(3.0)))
     l_star = 3.0 * math.pi * math.sqrt(3.0 * kappa / (2.0 * w))
     return {"run": run, "T": temp, "T_over_Tstar": temp * kappa / tstar, "hold_ms": end * 1e3,
-            "tenths": tenths, "last": ea[-1], "first": ea[0], "state": state,
+            "tenths": tenths, "last": ea[-1], "state": state,
             "W_h2_over_kappa": (tstar / (2 * kappa)) ** 2,
             "L_over_Lstar": diagonal / l_star, "nodes": int(cfg["derived"].get("nodes", 0))}
 
@@ -215,9 +215,10 @@ def main():
         # lies between the warmest bound hold and the coolest open one,
         # given also in units of √(κWh²) (the thesis: T* ≈ 2√(κWh²), i.e. 2
         # in these units at every W).
-        for key in sorted({series(o) for o in holds}):
-            w, size, nodes = key
-            group = [o for o in holds if series(o) == key]
+        groups = {}
+        for o in holds:
+            groups.setdefault(series(o), []).append(o)
+        for (w, size, nodes), group in sorted(groups.items()):
             bound = max((o["T"] for o in group if o["state"] == "bound"), default=None)
             opened = min((o["T"] for o in group if o["state"] == "open"), default=None)
             unit = math.sqrt(w)  # √(κWh²)/κ
