@@ -447,6 +447,9 @@ pub struct Derived {
     pub wall_stiffness: f64,
     /// Stability limit 2/ω_max (s).
     pub stable_time_step: f64,
+    /// Thermal resolution rule at the hottest bath temperature: the step in
+    /// which an 8σ thermal speed moves a node 0.1 h (s; infinite when cold).
+    pub thermal_time_step: f64,
     pub time_step: f64,
     pub damping: f64,
     /// Langevin bath, if any (k_B T in J).
@@ -1452,6 +1455,10 @@ impl Config {
             warnings.push(format!(
                 "integrator.time_step = {dt:.3e} s exceeds the stability limit {dt_stable:.3e} s: the run will blow up"
             ));
+        } else if dt > dt_thermal {
+            warnings.push(format!(
+                "integrator.time_step = {dt:.3e} s exceeds the thermal rule {dt_thermal:.3e} s (an 8σ thermal speed at the hottest bath temperature moves a node 0.1 h per step): expect rejected judged steps, the trap limit or the blow-up checks"
+            ));
         }
         let viscosity = self.thermostat.as_ref().and_then(|t| t.viscosity);
         if let (Some(eta), Some(_)) = (viscosity, i.damping) {
@@ -1663,6 +1670,7 @@ impl Config {
             contact_node_stiffness: kc_node,
             wall_stiffness: kw,
             stable_time_step: dt_stable,
+            thermal_time_step: dt_thermal,
             time_step: dt,
             damping,
             metropolis,

@@ -1021,6 +1021,16 @@ pub fn check_report(cfg: &Config, d: &Derived) -> String {
     }
     line("wall stiffness", format!("{:.6e} N/m", d.wall_stiffness));
     line("stability limit 2/ω_max", format!("{:.6e} s", d.stable_time_step));
+    if d.thermal_time_step.is_finite() {
+        line(
+            "thermal rule (8σ speed: 0.1 h/step)",
+            format!(
+                "{:.6e} s (at the hottest bath; Δt/rule = {:.2})",
+                d.thermal_time_step,
+                d.time_step / d.thermal_time_step
+            ),
+        );
+    }
     line("time step", format!("{:.6e} s", d.time_step));
     line(
         "damping γ",

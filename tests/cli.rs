@@ -308,3 +308,47 @@ fn check_warns_when_the_planned_outputs_exceed_the_free_disk() {
         "{s}"
     );
 }
+
+#[test]
+fn check_reports_the_thermal_rule_and_warns_past_it() {
+    // The default heated at 1 κ: `check` prints the thermal rule (an 8σ
+    // thermal speed moves a node 0.1 h per step). A step at 0.9 of the rule
+    // has no warning; at 1.5 of it the report warns, naming the key.
+    let heated = DEFAULT.replacen("# [thermostat]", "[thermostat]\ntemperature = \"1 kappa\"\n# ", 1);
+    let write = |name: &str, text: &str| {
+        let p = std::env::temp_dir().join(format!("crumple-cli-{}-{name}.toml", std::process::id()));
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let check = |p: &Path| {
+        let out = bin().arg("check").arg(p).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    let s = check(&write("thermal", &heated));
+    // Its value from the report's own numbers: 0.1 h / (8 √(k_BT/m)), k_BT = κ.
+    let num = |key: &str| -> f64 {
+        let l = s.lines().find(|l| l.starts_with(key)).unwrap();
+        l[key.len()..].split_whitespace().next().unwrap().parse().unwrap()
+    };
+    assert!(
+        s.contains("thermal rule (8σ speed: 0.1 h/step)"),
+        "no thermal rule line:\n{s}"
+    );
+    let rule = num("thermal rule (8σ speed: 0.1 h/step)");
+    let (m, kappa) = (num("node mass"), num("bending modulus κ = √3K/2"));
+    let h = 1.0e-4;
+    let expect = 0.1 * h / (8.0 * (kappa / m).sqrt());
+    assert!((rule / expect - 1.0).abs() < 1e-5, "rule {rule:e} vs {expect:e}");
+    for (factor, warned) in [(0.9, false), (1.5, true)] {
+        let text = heated.replacen("# time_step = 2.0e-8", &format!("time_step = {:e}", factor * rule), 1);
+        let s = check(&write(&format!("thermal{factor}"), &text));
+        let w = s
+            .lines()
+            .any(|l| l.starts_with("warning: integrator.time_step") && l.contains("thermal rule"));
+        assert_eq!(w, warned, "Δt = {factor} × rule:\n{s}");
+    }
+    // A cold run has no thermal rule.
+    let cold = check(&write("thermal_cold", DEFAULT));
+    assert!(!cold.contains("thermal rule"), "{cold}");
+}
