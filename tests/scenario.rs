@@ -538,7 +538,12 @@ fn scenario_cli_writes_its_files_and_refuses_bad_input_with_status_2() {
         (vec!["scenario", "can", "--ends", "hinged", "--load", "3"], "--load"),
         (vec!["scenario", "dcone", "--eps", "0.1,0.05"], "--eps"),
         (vec!["scenario", "dcone", "--rim", "1.2"], "--rim"),
-        (vec!["scenario", "dcone", "--hub", "0.5"], "--hub"),
+        (vec!["scenario", "dcone", "--hub", "-1"], "--hub"),
+        // A point push needs a node at the push point.
+        (
+            vec!["scenario", "dcone", "--hub", "0", "--offset", "0.05", "--nodes", "16"],
+            "no lattice node",
+        ),
         (vec!["scenario", "dcone", "--nodes", "300"], "--nodes"),
     ] {
         let o = bin().args(&args).output().unwrap();
@@ -695,4 +700,35 @@ fn dcone_fold_stands_up_and_tips_over_towards_the_axis_as_the_theory_s() {
         // The fold is the one seeded at 180° (within one ray of 5°).
         assert!((s.fold_tilt_azimuth.to_degrees() - 180.0).abs() < 5.1, "{s:?}");
     }
+}
+
+#[test]
+fn dcone_point_push_changes_the_force_but_not_the_fold_width() {
+    use crumple::scenario::dcone::{self, DconeOptions};
+    // `--hub 0` pushes with the one node at the centre instead of the
+    // 7-node hub. Rp/h = 100, 16 lattice constants, ε = 0.2: the core is
+    // smaller, so the force falls (README: 57.8 vs 74.7 κ/R), but the fold
+    // keeps its width (115.2° vs 115.0°).
+    let o = DconeOptions {
+        rp_over_h: 100.0,
+        nodes: 16,
+        eps: vec![0.2],
+        tolerance: 1e-3,
+        ..DconeOptions::default()
+    };
+    let point = dcone::run(&DconeOptions { hub: 0.0, ..o.clone() }).unwrap().0;
+    let hub = dcone::run(&o).unwrap().0;
+    let (p, h) = (&point[0], &hub[0]);
+    assert!(
+        p.converged && h.converged && p.folds == 1 && h.folds == 1,
+        "{p:?} {h:?}"
+    );
+    let (wp, wh) = (p.free_width.to_degrees(), h.free_width.to_degrees());
+    assert!((wp - wh).abs() < 2.0, "2s_c {wp}° (point) vs {wh}° (hub)");
+    assert!(
+        p.force < 0.9 * h.force,
+        "force {} (point) vs {} (hub)",
+        p.force,
+        h.force
+    );
 }

@@ -76,7 +76,8 @@ pub struct DconeOptions {
     #[arg(long = "no-contacts", action = clap::ArgAction::SetFalse, help = "Switch the sheet's self-contact off")]
     pub contacts: bool,
     /// Radius of the rigid push hub, in lattice constants (the nodes within
-    /// it are held flat and moved down together).
+    /// it are held flat and moved down together; below 1, the one node at
+    /// the push point: a point push).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub hub: f64,
     /// No per-increment progress line on stderr.
@@ -180,9 +181,9 @@ pub fn check(o: &DconeOptions) -> Result<(), ScenarioError> {
         return input(format!("--offset {}: must be in [0, 0.8)", o.offset));
     }
     positive("tolerance", o.tolerance)?;
-    if !(o.hub.is_finite() && o.hub >= 1.0 && o.hub * (o.nodes as f64).recip() < 0.5 * o.rim) {
+    if !(o.hub.is_finite() && o.hub >= 0.0 && o.hub * (o.nodes as f64).recip() < 0.5 * o.rim) {
         return input(format!(
-            "--hub {}: the hub radius must be at least one lattice constant and below half the rim radius ({} lattice constants)",
+            "--hub {}: the hub radius must be at least 0 (below 1: the one node at the push point) and below half the rim radius ({} lattice constants)",
             o.hub,
             0.5 * o.rim * o.nodes as f64
         ));
@@ -600,6 +601,14 @@ pub fn run_observed(
     let hub: Vec<u32> = (0..x0.len() as u32)
         .filter(|&i| (x0[i as usize] - push).length() <= (o.hub + 0.01) * a)
         .collect();
+    if hub.is_empty() {
+        return input(format!(
+            "--hub {}: no lattice node lies within {} lattice constants of the push point (offset {} R); use --hub 1 or more, or an offset that puts the push on a node",
+            o.hub,
+            o.hub + 0.01,
+            o.offset
+        ));
+    }
     // Protocol time t: the hub is at depth d = ε R at t = ε.
     let clamp = Clamp {
         name: "hub".into(),
