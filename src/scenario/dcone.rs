@@ -76,8 +76,8 @@ pub struct DconeOptions {
     #[arg(long = "no-contacts", action = clap::ArgAction::SetFalse, help = "Switch the sheet's self-contact off")]
     pub contacts: bool,
     /// Radius of the rigid push hub, in lattice constants (the nodes within
-    /// it are held flat and moved down together; below 1, the one node at
-    /// the push point: a point push).
+    /// it are held flat and moved down together; below 1, at most one node,
+    /// and 0 the node at the push point: a point push).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub hub: f64,
     /// No per-increment progress line on stderr.
