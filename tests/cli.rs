@@ -16,8 +16,13 @@ const DEFAULT: &str = include_str!("../examples/crumple.toml");
 /// Write a config derived from the default by replacing `from` with `to`.
 fn variant(name: &str, from: &str, to: &str) -> PathBuf {
     assert!(DEFAULT.contains(from), "default config has no {from:?}");
+    write_config(name, &DEFAULT.replacen(from, to, 1))
+}
+
+/// Write `text` to a temporary config file named by `name`.
+fn write_config(name: &str, text: &str) -> PathBuf {
     let p = std::env::temp_dir().join(format!("crumple-cli-{}-{name}.toml", std::process::id()));
-    std::fs::write(&p, DEFAULT.replacen(from, to, 1)).unwrap();
+    std::fs::write(&p, text).unwrap();
     p
 }
 
@@ -315,17 +320,12 @@ fn check_reports_the_thermal_rule_and_warns_past_it() {
     // thermal speed moves a node 0.1 h per step). A step at 0.9 of the rule
     // has no warning; at 1.5 of it the report warns, naming the key.
     let heated = DEFAULT.replacen("# [thermostat]", "[thermostat]\ntemperature = \"1 kappa\"\n# ", 1);
-    let write = |name: &str, text: &str| {
-        let p = std::env::temp_dir().join(format!("crumple-cli-{}-{name}.toml", std::process::id()));
-        std::fs::write(&p, text).unwrap();
-        p
-    };
     let check = |p: &Path| {
         let out = bin().arg("check").arg(p).output().unwrap();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         String::from_utf8_lossy(&out.stdout).to_string()
     };
-    let s = check(&write("thermal", &heated));
+    let s = check(&write_config("thermal", &heated));
     // Its value from the report's own numbers: 0.1 h / (8 √(k_BT/m)), k_BT = κ.
     let num = |key: &str| -> f64 {
         let l = s.lines().find(|l| l.starts_with(key)).unwrap();
@@ -342,13 +342,13 @@ fn check_reports_the_thermal_rule_and_warns_past_it() {
     assert!((rule / expect - 1.0).abs() < 1e-5, "rule {rule:e} vs {expect:e}");
     for (factor, warned) in [(0.9, false), (1.5, true)] {
         let text = heated.replacen("# time_step = 2.0e-8", &format!("time_step = {:e}", factor * rule), 1);
-        let s = check(&write(&format!("thermal{factor}"), &text));
+        let s = check(&write_config(&format!("thermal{factor}"), &text));
         let w = s
             .lines()
             .any(|l| l.starts_with("warning: integrator.time_step") && l.contains("thermal rule"));
         assert_eq!(w, warned, "Δt = {factor} × rule:\n{s}");
     }
     // A cold run has no thermal rule.
-    let cold = check(&write("thermal_cold", DEFAULT));
+    let cold = check(&write_config("thermal_cold", DEFAULT));
     assert!(!cold.contains("thermal rule"), "{cold}");
 }
