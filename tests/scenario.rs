@@ -551,9 +551,21 @@ fn scenario_cli_writes_its_files_and_refuses_bad_input_with_status_2() {
         // A point push needs a node at the push point.
         (
             vec!["scenario", "dcone", "--hub", "0", "--offset", "0.05", "--nodes", "16"],
-            "no lattice node",
+            "no sheet node",
         ),
         (vec!["scenario", "dcone", "--nodes", "300"], "--nodes"),
+        (
+            vec!["scenario", "dcone", "--disc", "voronoi"],
+            "allowed are lattice, spiral",
+        ),
+        (
+            vec!["scenario", "dcone", "--elasticity", "fem"],
+            "allowed are lattice, continuum",
+        ),
+        (
+            vec!["scenario", "dcone", "--disc", "spiral"],
+            "needs --elasticity continuum",
+        ),
     ] {
         let o = bin().args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
@@ -640,6 +652,58 @@ fn dcone_seeded_with_one_fold_relaxes_to_one_fold_of_the_same_width_from_two_see
         assert!((w / th - 1.0).abs() < 0.20, "2s_c = {w}° vs {th}°");
     }
     assert!(widths[0][1] > widths[0][0], "the fold widens with ε: {widths:?}");
+}
+
+#[test]
+fn dcone_on_the_spiral_disc_costs_the_same_whichever_way_the_fold_points() {
+    use crumple::scenario::dcone::{self, DconeOptions};
+    // Rp/h = 100, node spacing Rp/16, ε = 0.3 (d = 15h), one fold seeded
+    // at 180° or at 165° (15° off the lattice's symmetry directions). On
+    // the spiral disc with the continuum elasticity the two cost the same
+    // (measured: forces 0.16 % apart, energies 0.11 %); on the triangular
+    // lattice (same elasticity) they differ by 5.7 % and 1.6 %, and a
+    // fold pushed on pins to the lattice's 150° (README).
+    let o = DconeOptions {
+        rp_over_h: 100.0,
+        nodes: 16,
+        eps: vec![0.3],
+        tolerance: 1e-3,
+        disc: "spiral".into(),
+        elasticity: "continuum".into(),
+        ..DconeOptions::default()
+    };
+    let mut got = Vec::new();
+    for az in [180.0, 165.0] {
+        let (states, _, nodes) = dcone::run(&DconeOptions {
+            seed_azimuth: az,
+            ..o.clone()
+        })
+        .unwrap();
+        assert!((900..1000).contains(&nodes), "{nodes} nodes");
+        let s = &states[0];
+        assert!(s.converged && s.folds == 1, "{s:?}");
+        assert!(
+            s.fit_residual < 0.03 && (s.arc_length / (2.0 * std::f64::consts::PI) - 1.0).abs() < 0.01,
+            "{s:?}"
+        );
+        // The fold stays within 10° of where it was seeded (measured:
+        // 174° and 171°).
+        assert!(
+            (s.fold_azimuth.to_degrees() - az).abs() < 10.0,
+            "seeded at {az}°: {s:?}"
+        );
+        let th = dcone::theory_free_width().to_degrees();
+        assert!(
+            (s.free_width.to_degrees() / th - 1.0).abs() < 0.20,
+            "2s_c {}°",
+            s.free_width.to_degrees()
+        );
+        got.push((s.force, s.stretching + s.bending, s.free_width));
+    }
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    assert!(rel(got[0].0, got[1].0) < 0.015, "forces {got:?}");
+    assert!(rel(got[0].1, got[1].1) < 0.005, "energies {got:?}");
+    assert!(rel(got[0].2, got[1].2) < 0.05, "widths {got:?}");
 }
 
 #[test]

@@ -54,9 +54,21 @@ pub fn continuum_terms(
     kh: f64,
 ) -> Vec<Box<dyn ForceTerm>> {
     let plate = plate::PlateBending::new(topo, x0, kappa, nu);
+    continuum_terms_of(topo, x0, membrane::Membrane::new(topo, x0, yh, nu), plate, kh)
+}
+
+/// [`continuum_terms`] from a membrane and a plate already built (on
+/// `topo`, `x0`), e.g. after their time-step bounds were read.
+pub fn continuum_terms_of(
+    topo: &crate::topology::Topology,
+    x0: &[DVec3],
+    membrane: membrane::Membrane,
+    plate: plate::PlateBending,
+    kh: f64,
+) -> Vec<Box<dyn ForceTerm>> {
     let weights = plate::boundary_hinge_weights(&plate);
     vec![
-        Box::new(membrane::Membrane::new(topo, x0, yh, nu)),
+        Box::new(membrane),
         Box::new(plate),
         Box::new(rest_hinges::RestHinges::with_weights(topo, x0, kh, weights)),
     ]

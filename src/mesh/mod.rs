@@ -1,10 +1,12 @@
 //! Triangle meshes for thin shells: import and validation ([`import`]),
-//! generated closed shells ([`shells`]) and an exact triangle–triangle
-//! intersection test ([`tri_intersect`]). Standard library only.
+//! generated closed shells ([`shells`]), a lattice-free disc ([`disc`]) and an exact triangle–triangle
+//! intersection test ([`tri_intersect`]). Standard library only, but for
+//! the disc's Delaunay triangulation (the `delaunator` crate).
 //!
 //! A mesh is a list of node positions and a list of triangles, each three
 //! node indices. Indices everywhere in this module are 0-based.
 
+pub mod disc;
 pub mod import;
 pub mod shells;
 pub mod tri_intersect;

@@ -36,7 +36,8 @@ pub struct DconeOptions {
     /// Rim radius over sheet radius R/Rp.
     #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
     pub rim: f64,
-    /// Lattice constants along the sheet radius.
+    /// Lattice constants (with `--disc spiral`: node spacings) along the
+    /// sheet radius.
     #[arg(long, default_value_t = 30)]
     pub nodes: usize,
     /// Push depths ε = d/R (increasing), comma separated.
@@ -80,6 +81,18 @@ pub struct DconeOptions {
     /// and 0 the node at the push point: a point push).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub hub: f64,
+    /// The sheet's mesh: `lattice` (the triangular lattice, `nodes`
+    /// lattice constants along the radius) or `spiral` (a Vogel spiral of
+    /// the same node density inside a ring of boundary nodes, Delaunay
+    /// triangulated: no line of edges across the sheet,
+    /// [`crate::mesh::disc::spiral_disc`]; needs `--elasticity continuum`).
+    #[arg(long, default_value = "lattice")]
+    pub disc: String,
+    /// The elastic model: `lattice` (Seung springs and hinges, exact on
+    /// the equilateral lattice) or `continuum` (constant-strain membrane
+    /// and Kirchhoff plate bending, exact on any triangles).
+    #[arg(long, default_value = "lattice")]
+    pub elasticity: String,
     /// No per-increment progress line on stderr.
     #[serde(skip)]
     #[arg(skip)]
@@ -102,6 +115,8 @@ impl Default for DconeOptions {
             max_evals: 2_000_000,
             contacts: true,
             hub: 1.0,
+            disc: "lattice".into(),
+            elasticity: "lattice".into(),
             quiet: false,
         }
     }
@@ -217,6 +232,17 @@ pub fn check(o: &DconeOptions) -> Result<(), ScenarioError> {
     }
     if o.max_evals < 10 {
         return input(format!("--max-evals {}: must be at least 10", o.max_evals));
+    }
+    if !["lattice", "spiral"].contains(&o.disc.as_str()) {
+        return input(format!("--disc {}: allowed are lattice, spiral", o.disc));
+    }
+    if !["lattice", "continuum"].contains(&o.elasticity.as_str()) {
+        return input(format!("--elasticity {}: allowed are lattice, continuum", o.elasticity));
+    }
+    if o.disc == "spiral" && o.elasticity != "continuum" {
+        return input(
+            "--disc spiral needs --elasticity continuum: the lattice's springs and hinges give the continuum's moduli only on equilateral triangles".to_string(),
+        );
     }
     Ok(())
 }
@@ -585,9 +611,17 @@ pub fn run_observed(
     let a = rp / o.nodes as f64;
     let r = o.rim * rp;
     let lat = Lattice::new(1e9, h, 1000.0, a);
-    let mesh = lattice::generate(Shape::Disk { diameter: 2.0 * rp }, a, 0.0);
-    let topo = Topology::build(mesh.node_count(), &mesh.triangles).expect("lattice mesh");
-    let x0 = mesh.reference.clone();
+    let (x0, triangles) = if o.disc == "spiral" {
+        let m = crate::mesh::disc::spiral_disc(rp, a).map_err(ScenarioError::Failed)?;
+        (
+            m.positions.iter().map(|p| DVec3::from_array(*p)).collect::<Vec<_>>(),
+            m.triangles,
+        )
+    } else {
+        let m = lattice::generate(Shape::Disk { diameter: 2.0 * rp }, a, 0.0);
+        (m.reference, m.triangles)
+    };
+    let topo = Topology::build(x0.len(), &triangles).expect("disc mesh");
     let tube = a;
     let k = lat.spring_constant;
     let rim = Tool {
@@ -609,7 +643,7 @@ pub fn run_observed(
         .collect();
     if hub.is_empty() {
         return input(format!(
-            "--hub {}: no lattice node lies within {} lattice constants of the push point (offset {} R); use --hub 1 or more, or an offset that puts the push on a node",
+            "--hub {}: no sheet node lies within {} node spacings of the push point (offset {} R); use --hub 1 or more, or an offset that puts the push on a node",
             o.hub,
             o.hub + 0.01,
             o.offset
@@ -669,12 +703,19 @@ pub fn run_observed(
         lattice::perturb_heights(&mut x, 1e-2 * a, 7);
         x
     };
-    let triangles = mesh.triangles.clone();
-    let dt = 0.5 * lat.stable_time_step(10.0 * k);
     let contact = o
         .contacts
         .then(|| super::triangle_contacts(&topo, &x0, lat.youngs_modulus, h, a));
+    let continuum = (o.elasticity == "continuum").then(|| super::ContinuumSheet::new(&topo, &x0, &lat));
+    let dt = match &continuum {
+        Some(c) => c.stable_time_step(&lat, 10.0 * k),
+        None => 0.5 * lat.stable_time_step(10.0 * k),
+    };
     let mut sim = super::simulation(topo, x0, x, &lat, tools, contact, dt, 0.0);
+    if let Some(c) = continuum {
+        sim.elastic = c.terms;
+        sim.compute_forces();
+    }
     let f_unit = lat.hinge_constant / a;
     let kappa = lat.bending_modulus;
     let mut out = Vec::new();
@@ -924,8 +965,8 @@ pub fn command(o: &DconeOptions, out: Option<&std::path::Path>, overwrite: bool)
     let mut t = String::new();
     let _ = writeln!(
         t,
-        "d-cone (seed 001 §4): Rp/h = {}, R/Rp = {}, {} nodes, push offset {} R",
-        o.rp_over_h, o.rim, nodes, o.offset
+        "d-cone (seed 001 §4): Rp/h = {}, R/Rp = {}, {} nodes ({} disc, {} elasticity), push offset {} R",
+        o.rp_over_h, o.rim, nodes, o.disc, o.elasticity, o.offset
     );
     let w_q_th = theory_width_at(LIFT_FRACTION);
     let _ = writeln!(

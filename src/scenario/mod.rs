@@ -121,6 +121,53 @@ pub fn elastic_terms(topo: &Topology, x0: &[DVec3], lat: &Lattice) -> Vec<Box<dy
     crate::forces::rest_shape_terms(topo, x0, lat.spring_constant, lat.hinge_constant)
 }
 
+/// The largest node degree of a mesh over 6 (at least 1) and its shortest
+/// edge at rest: the mesh's factors in the time-step bounds.
+pub fn degree_and_shortest_edge(topo: &Topology, x0: &[DVec3]) -> (f64, f64) {
+    let mut degree = vec![0usize; x0.len()];
+    let mut shortest = f64::INFINITY;
+    for &[i, j] in &topo.edges {
+        degree[i as usize] += 1;
+        degree[j as usize] += 1;
+        shortest = shortest.min((x0[i as usize] - x0[j as usize]).length());
+    }
+    (degree.into_iter().max().unwrap_or(6).max(6) as f64 / 6.0, shortest)
+}
+
+/// The continuum elastic terms of a scenario's sheet on any mesh
+/// ([`crate::forces::continuum_terms`], with the lattice's moduli:
+/// Y h = 2k/√3, κ = √3 K/2, ν = 1/3) and the stiffness bound of its time
+/// step: the membrane's block-Gershgorin bound plus the bending bound
+/// 64 K' d/a_min², with K' the larger of K and the plate's largest
+/// effective hinge constant, d the largest node degree over 6 and a_min
+/// the shortest edge (`crumple run`'s bound on a mesh sheet).
+pub struct ContinuumSheet {
+    pub terms: Vec<Box<dyn ForceTerm>>,
+    /// Largest node stiffness (N/m) of the terms, bounded as above.
+    pub stiffness: f64,
+}
+
+impl ContinuumSheet {
+    pub fn new(topo: &Topology, x0: &[DVec3], lat: &Lattice) -> Self {
+        let nu = 1.0 / 3.0;
+        let kappa = 3f64.sqrt() / 2.0 * lat.hinge_constant;
+        let yh = 2.0 * lat.spring_constant / 3f64.sqrt();
+        let membrane = crate::forces::membrane::Membrane::new(topo, x0, yh, nu);
+        let plate = crate::forces::plate::PlateBending::new(topo, x0, kappa, nu);
+        let kh = lat.hinge_constant.max(plate.max_hinge_constant());
+        let (deg, shortest) = degree_and_shortest_edge(topo, x0);
+        let stiffness = membrane.max_node_stiffness(x0.len()) + 64.0 * kh * deg / (shortest * shortest);
+        let terms = crate::forces::continuum_terms_of(topo, x0, membrane, plate, lat.hinge_constant);
+        ContinuumSheet { terms, stiffness }
+    }
+
+    /// Half the stability limit 2/ω of the sheet's nodes with `extra`
+    /// (N/m) more stiffness (tools, clamps, contacts).
+    pub fn stable_time_step(&self, lat: &Lattice, extra: f64) -> f64 {
+        0.5 * 2.0 / ((self.stiffness + extra) / lat.node_mass).sqrt()
+    }
+}
+
 /// A simulation of a Seung sheet (rest shape `x0`, start `x`) acted on by
 /// `tools`, with an optional contact model and the time step `dt`.
 #[allow(clippy::too_many_arguments)]

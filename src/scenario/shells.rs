@@ -420,36 +420,16 @@ pub fn run(
         0.0
     };
     let k_hold = if held.is_some() { k_clamp } else { k_plate };
-    let continuum = o.elasticity == "continuum";
-    // An imported mesh: the bound of `crumple run` on a mesh sheet, with
-    // its largest node degree d and shortest edge (generated shells: the
-    // lattice's, d = 6 and a).
-    let (deg, a_min) = if o.kind == "mesh" {
-        let mut degree = vec![0usize; x0.len()];
-        let mut shortest = f64::INFINITY;
-        for &[i, j] in &topo.edges {
-            degree[i as usize] += 1;
-            degree[j as usize] += 1;
-            shortest = shortest.min((x0[i as usize] - x0[j as usize]).length());
-        }
-        (degree.into_iter().max().unwrap_or(6).max(6) as f64 / 6.0, shortest)
-    } else {
-        (1.0, a)
-    };
-    let dt = if continuum {
-        // The membrane's block-Gershgorin bound and the plate's largest
-        // effective hinge constant in place of 6k and K.
-        let membrane =
-            crate::forces::membrane::Membrane::new(&topo, &x0, 2.0 * lat.spring_constant / 3f64.sqrt(), 1.0 / 3.0);
-        let kappa = 3f64.sqrt() / 2.0 * lat.hinge_constant;
-        let plate = crate::forces::plate::PlateBending::new(&topo, &x0, kappa, 1.0 / 3.0);
-        let kh = lat.hinge_constant.max(plate.max_hinge_constant());
-        let w2 = (membrane.max_node_stiffness(x0.len()) + 64.0 * kh * deg / (a_min * a_min) + k_hold + k_contact)
-            / lat.node_mass;
-        0.5 * 2.0 / w2.sqrt()
+    // The continuum terms carry their own bound (from the mesh's largest
+    // degree and shortest edge); an imported mesh with the lattice's
+    // terms: `crumple run`'s bound on a mesh sheet, likewise.
+    let continuum = (o.elasticity == "continuum").then(|| super::ContinuumSheet::new(&topo, &x0, &lat));
+    let dt = if let Some(c) = &continuum {
+        c.stable_time_step(&lat, k_hold + k_contact)
     } else if o.kind == "mesh" {
+        let (deg, shortest) = super::degree_and_shortest_edge(&topo, &x0);
         let (k, kh) = (lat.spring_constant, lat.hinge_constant);
-        let w2 = ((6.0 * k + 64.0 * kh / (a_min * a_min)) * deg + k_hold + k_contact) / lat.node_mass;
+        let w2 = ((6.0 * k + 64.0 * kh / (shortest * shortest)) * deg + k_hold + k_contact) / lat.node_mass;
         0.5 * 2.0 / w2.sqrt()
     } else {
         0.5 * lat.stable_time_step(k_hold + k_contact)
@@ -471,14 +451,9 @@ pub fn run(
     let (upper, lower) = (band(1.0), band(-1.0));
     let mean_z = |x: &[DVec3], s: &[usize]| s.iter().map(|&i| x[i].z).sum::<f64>() / s.len() as f64;
     let gauge0 = mean_z(&x0, &upper) - mean_z(&x0, &lower);
-    let continuum_terms = continuum.then(|| {
-        let kappa = 3f64.sqrt() / 2.0 * lat.hinge_constant;
-        let yh = 2.0 * lat.spring_constant / 3f64.sqrt();
-        crate::forces::continuum_terms(&topo, &x0, yh, 1.0 / 3.0, kappa, lat.hinge_constant)
-    });
     let mut sim = super::simulation(topo, x0, x, &lat, tools, contact, dt, gamma);
-    if let Some(terms) = continuum_terms {
-        sim.elastic = terms;
+    if let Some(c) = continuum {
+        sim.elastic = c.terms;
         sim.compute_forces();
     }
     let f_unit = lat.hinge_constant / a;
