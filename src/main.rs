@@ -168,6 +168,11 @@ enum Cmd {
         #[arg(short, long)]
         quiet: bool,
     },
+    /// Generate a sheet mesh for `sheet.mesh` (see README, Imported meshes).
+    Mesh {
+        #[command(subcommand)]
+        case: MeshCmd,
+    },
     /// Measure node-steps per second (see README, Performance).
     Bench {
         /// Sheet sizes in nodes (about), comma separated.
@@ -185,6 +190,29 @@ enum Cmd {
         /// Write the table as JSON to this file too.
         #[arg(long)]
         json: Option<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
+enum MeshCmd {
+    /// A flat disc without a lattice: a Vogel spiral of nodes inside a ring
+    /// of boundary nodes, Delaunay triangulated (no line of edges across the
+    /// sheet). Its triangles are not equilateral: use it with
+    /// `sheet.elasticity = "continuum"`.
+    Disc {
+        /// Disc radius (m).
+        #[arg(long, allow_negative_numbers = true)]
+        radius: f64,
+        /// Node spacing (m): each node's share of the area is that of the
+        /// triangular lattice of this constant (√3/2 a²).
+        #[arg(long, allow_negative_numbers = true)]
+        spacing: f64,
+        /// Output file: .obj or .stl (ASCII).
+        #[arg(short, long)]
+        out: PathBuf,
+        /// Replace an existing file.
+        #[arg(long)]
+        overwrite: bool,
     },
 }
 
@@ -737,6 +765,7 @@ fn dispatch(cmd: Cmd) -> ExitCode {
             overwrite,
             quiet,
         } => reproduce(ids, list, out, &scale, overwrite, quiet),
+        Cmd::Mesh { case } => mesh(case),
         Cmd::Bench {
             nodes,
             thread_counts,
@@ -759,6 +788,57 @@ fn dispatch(cmd: Cmd) -> ExitCode {
             ExitCode::SUCCESS
         }
     }
+}
+
+fn mesh(case: MeshCmd) -> ExitCode {
+    let MeshCmd::Disc {
+        radius,
+        spacing,
+        out,
+        overwrite,
+    } = case;
+    let ext = out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("obj") | Some("stl")) {
+        eprintln!("error: --out {}: the file must end in .obj or .stl", out.display());
+        return ExitCode::from(EXIT_INPUT);
+    }
+    if out.exists() && !overwrite {
+        eprintln!(
+            "error: --out {}: the file exists (use --overwrite to replace it)",
+            out.display()
+        );
+        return ExitCode::from(EXIT_INPUT);
+    }
+    let m = match crumple::mesh::disc::spiral_disc(radius, spacing) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("error: --radius {radius}, --spacing {spacing}: {e}");
+            return ExitCode::from(EXIT_INPUT);
+        }
+    };
+    use crumple::mesh::import::{write_obj, write_stl_ascii};
+    let bytes = if ext.as_deref() == Some("obj") {
+        write_obj(&m)
+    } else {
+        write_stl_ascii(&m, "crumple spiral disc")
+    };
+    if let Err(e) = crumple::output::write_atomic(&out, bytes.as_bytes()) {
+        eprintln!("error: writing {}: {e}", out.display());
+        return ExitCode::from(1);
+    }
+    let q = m.quality();
+    println!(
+        "wrote {}: {} nodes, {} triangles; edges {:.3}–{:.3} of the spacing (mean {:.3}), angles {:.1}–{:.1}°",
+        out.display(),
+        m.positions.len(),
+        m.triangles.len(),
+        q.min_edge / spacing,
+        q.max_edge / spacing,
+        q.mean_edge / spacing,
+        q.min_angle_deg,
+        q.max_angle_deg
+    );
+    ExitCode::SUCCESS
 }
 
 /// Exit status of a run stopped by SIGINT/SIGTERM or `--stop-at-step`

@@ -674,3 +674,66 @@ fn a_flat_mesh_written_from_the_lattice_crumples_like_the_lattice() {
     }
     let _ = std::fs::remove_dir_all(d);
 }
+
+#[test]
+fn crumple_mesh_disc_writes_a_lattice_free_disc_that_crumples_with_the_continuum_elasticity() {
+    let d = tmp("spiral-disc");
+    std::fs::create_dir_all(&d).unwrap();
+    let obj = d.join("disc.obj");
+    // R = 10 spacings of 1.5 h.
+    let args = ["mesh", "disc", "--radius", "1.5e-3", "--spacing", "1.5e-4", "-o"];
+    let r = run(&[&args[..], &[s(&obj)]].concat(), &d);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(
+        String::from_utf8_lossy(&r.stdout).contains("377 nodes"),
+        "{}",
+        String::from_utf8_lossy(&r.stdout)
+    );
+    let written = std::fs::read(&obj).unwrap();
+    // Refused, exit 2, the file left as it was: it exists, a wrong
+    // extension, a radius below two spacings.
+    for (extra, out, needle) in [
+        (vec![], s(&obj).to_string(), "exists"),
+        (vec![], d.join("disc.ply").display().to_string(), ".obj or .stl"),
+        (vec!["--overwrite"], s(&obj).to_string(), "twice the spacing"),
+    ] {
+        let mut a: Vec<&str> = vec!["mesh", "disc", "--radius"];
+        a.push(if needle == "twice the spacing" {
+            "2e-4"
+        } else {
+            "1.5e-3"
+        });
+        a.extend(["--spacing", "1.5e-4", "-o", &out]);
+        a.extend(extra);
+        let r = run(&a, &d);
+        assert_eq!(r.status.code(), Some(2), "{a:?}");
+        assert!(
+            String::from_utf8_lossy(&r.stderr).contains(needle),
+            "{}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+        assert_eq!(std::fs::read(&obj).unwrap(), written);
+    }
+    assert!(!d.join("disc.ply").exists());
+    // The disc as the sheet of a crumple, with the continuum elasticity.
+    let cfg = d.join("run.toml");
+    std::fs::write(&cfg, config_text("disc.obj", "elasticity = \"continuum\"")).unwrap();
+    let out = d.join("out");
+    let r = run(&["--threads", "1", "run", "--quiet", s(&cfg), "-o", s(&out)], &d);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(
+        summary["status"].as_str().unwrap().starts_with("completed"),
+        "{summary}"
+    );
+    assert!(
+        (0.2..0.21).contains(&summary["volume_fraction"].as_f64().unwrap()),
+        "{summary}"
+    );
+    assert!(
+        summary["relative_balance_error"].as_f64().unwrap().abs() < 1e-2,
+        "{summary}"
+    );
+    let _ = std::fs::remove_dir_all(d);
+}

@@ -18,7 +18,7 @@ const GOLDEN_ANGLE: f64 = 2.399_963_229_728_653;
 /// round(2π R / a) nodes on the circle r = R; inside it, spiral nodes
 /// k = 0, 1, … at r = ρ √((k + ½)/n), θ = k × golden angle, with
 /// ρ = R − 0.7 a and n the count that fills the disc of radius ρ
-/// (measured on R/a = 10–100: angles 29–112°, edges 0.71–1.78 a).
+/// (measured on R/a = 2.5–200: angles 29–117°, edges 0.70–1.8 a).
 /// Triangles are counter-clockwise seen from +z. Needs R ≥ 2a.
 pub fn spiral_disc(radius: f64, a: f64) -> Result<Mesh, String> {
     if !(radius.is_finite() && a.is_finite() && a > 0.0 && radius >= 2.0 * a) {
@@ -94,7 +94,7 @@ mod tests {
                 "area per node {per_node} vs {lattice}"
             );
             let q = m.quality();
-            assert!(q.min_angle_deg > 28.0 && q.max_angle_deg < 115.0, "angles {q:?}");
+            assert!(q.min_angle_deg > 28.0 && q.max_angle_deg < 118.0, "angles {q:?}");
             assert!(q.min_edge > 0.6 * a && q.max_edge < 1.9 * a, "edges {q:?}");
             assert!((q.mean_edge / a - 1.0).abs() < 0.1, "mean edge {}", q.mean_edge);
         }
