@@ -72,6 +72,11 @@ pub struct RidgeOptions {
     /// uses 0.01; none: elastic).
     #[arg(long, allow_negative_numbers = true)]
     pub yield_stress: Option<f64>,
+    /// Seung sheets: `lattice` (springs and hinges) or `continuum` (the
+    /// constant-strain membrane and Kirchhoff plate bending on the same
+    /// lattice, [`crate::forces::continuum_terms`]).
+    #[arg(long, default_value = "lattice")]
+    pub elasticity: String,
     /// No per-increment progress line on stderr.
     #[serde(skip)]
     #[arg(skip)]
@@ -92,6 +97,7 @@ impl Default for RidgeOptions {
             clamp_columns: 2,
             model: "seung".into(),
             yield_stress: None,
+            elasticity: "lattice".into(),
             quiet: false,
         }
     }
@@ -146,6 +152,8 @@ pub struct Ridge {
     pub x_len: f64,
     pub ramp_time: f64,
     pub bending_time: f64,
+    /// The continuum elements instead of springs and hinges.
+    pub continuum: bool,
 }
 
 /// Build the ridge of length X/h = `ratio` (X = 1 m, Y = 1 GPa, ρ = 1000 kg/m³).
@@ -225,6 +233,13 @@ pub fn build(ratio: f64, o: &RidgeOptions, ramp_time: Option<f64>) -> Ridge {
         );
         sim.set_beam(beam);
         sim
+    } else if o.elasticity == "continuum" {
+        let c = super::ContinuumSheet::new(&topo, &x0, &lat);
+        let dt = c.stable_time_step(&lat, k_clamp);
+        let mut sim = super::simulation(topo, x0, x, &lat, tools, None, dt, 0.0);
+        sim.elastic = c.terms;
+        sim.compute_forces();
+        sim
     } else {
         let dt = 0.5 * lat.stable_time_step(k_clamp);
         super::simulation(topo, x0, x, &lat, tools, None, dt, 0.0)
@@ -236,6 +251,7 @@ pub fn build(ratio: f64, o: &RidgeOptions, ramp_time: Option<f64>) -> Ridge {
         x_len,
         ramp_time: t_ramp,
         bending_time: tau,
+        continuum: o.model == "seung" && o.elasticity == "continuum",
     }
 }
 
@@ -246,6 +262,7 @@ impl Ridge {
         let s = &self.sim;
         let (hs, hb) = match &s.beam {
             Some(b) => held_beam_split(s, b, &self.held),
+            None if self.continuum => held_split_continuum(s, &self.held, &self.lat),
             None => held_split(s, &self.held, &self.lat),
         };
         let (st, be) = (s.energies.stretching - hs, s.energies.bending - hb);
@@ -365,6 +382,23 @@ impl Ridge {
             ],
         )
     }
+}
+
+/// (stretching, bending) energy of the clamped elements of a continuum
+/// sheet: the continuum terms of the held triangles (those with all three
+/// nodes held) as a sheet of their own.
+fn held_split_continuum(s: &crate::sim::Simulation, held: &[bool], lat: &Lattice) -> (f64, f64) {
+    let tris: Vec<[u32; 3]> =
+        s.topo.triangles.iter().copied().filter(|t| t.iter().all(|&i| held[i as usize])).collect();
+    if tris.is_empty() {
+        return (0.0, 0.0);
+    }
+    let sub = Topology::build(s.x.len(), &tris).expect("a subset of a valid mesh");
+    let c = super::ContinuumSheet::new(&sub, &s.x0, lat);
+    c.terms.iter().fold((0.0, 0.0), |(st, be), t| match t.kind() {
+        crate::forces::EnergyKind::Stretching => (st + t.energy(&s.x), be),
+        _ => (st, be + t.energy(&s.x)),
+    })
 }
 
 /// (stretching, bending) energy of the clamped elements.
@@ -530,6 +564,12 @@ pub fn check(o: &RidgeOptions) -> Result<(), ScenarioError> {
         }
         "beam" => {}
         m => return input(format!("--model {m}: allowed are seung, beam")),
+    }
+    match o.elasticity.as_str() {
+        "lattice" => {}
+        "continuum" if o.model == "seung" => {}
+        "continuum" => return input("--elasticity continuum: for --model seung only (beam sheets have their own elements)"),
+        e => return input(format!("--elasticity {e}: allowed are lattice, continuum")),
     }
     if let Some(s) = o.yield_stress
         && !(s.is_finite() && s > 0.0 && s < 1.0)
