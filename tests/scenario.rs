@@ -289,6 +289,32 @@ fn tiny_ridge() -> RidgeOptions {
 }
 
 #[test]
+fn ridge_with_the_continuum_elements_stores_the_lattice_ridges_energy_within_a_few_per_cent() {
+    // X/h = 50, 16 lattice constants: the continuum membrane and plate on
+    // the same lattice (measured at 40 lattice constants: E/κ 3–4 % below
+    // the lattice's at X/h = 25–100, the same exponent 0.19; README).
+    let o = tiny_ridge();
+    let (_, lat) = ridge::run_quasi_static(50.0, &o).unwrap();
+    let (_, con) = ridge::run_quasi_static(
+        50.0,
+        &RidgeOptions {
+            elasticity: "continuum".into(),
+            ..o.clone()
+        },
+    )
+    .unwrap();
+    let ratio = con.energy / lat.energy;
+    assert!((0.9..1.02).contains(&ratio), "continuum / lattice ridge energy {ratio}");
+    assert!(con.bending > 3.0 * con.stretching, "{con:?}");
+    assert!(
+        con.sag > 0.0 && (con.sag / lat.sag - 1.0).abs() < 0.1,
+        "sag {} vs {}",
+        con.sag,
+        lat.sag
+    );
+}
+
+#[test]
 fn ridge_quasi_static_and_dynamic_loading_give_the_same_energy() {
     let o = tiny_ridge();
     let (_, qs) = ridge::run_quasi_static(50.0, &o).unwrap();
@@ -554,6 +580,14 @@ fn scenario_cli_writes_its_files_and_refuses_bad_input_with_status_2() {
             "no sheet node",
         ),
         (vec!["scenario", "dcone", "--nodes", "300"], "--nodes"),
+        (
+            vec!["scenario", "ridge", "--elasticity", "fem"],
+            "allowed are lattice, continuum",
+        ),
+        (
+            vec!["scenario", "ridge", "--model", "beam", "--elasticity", "continuum"],
+            "seung only",
+        ),
         (
             vec!["scenario", "dcone", "--disc", "voronoi"],
             "allowed are lattice, spiral",

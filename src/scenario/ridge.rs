@@ -388,8 +388,13 @@ impl Ridge {
 /// sheet: the continuum terms of the held triangles (those with all three
 /// nodes held) as a sheet of their own.
 fn held_split_continuum(s: &crate::sim::Simulation, held: &[bool], lat: &Lattice) -> (f64, f64) {
-    let tris: Vec<[u32; 3]> =
-        s.topo.triangles.iter().copied().filter(|t| t.iter().all(|&i| held[i as usize])).collect();
+    let tris: Vec<[u32; 3]> = s
+        .topo
+        .triangles
+        .iter()
+        .copied()
+        .filter(|t| t.iter().all(|&i| held[i as usize]))
+        .collect();
     if tris.is_empty() {
         return (0.0, 0.0);
     }
@@ -568,7 +573,9 @@ pub fn check(o: &RidgeOptions) -> Result<(), ScenarioError> {
     match o.elasticity.as_str() {
         "lattice" => {}
         "continuum" if o.model == "seung" => {}
-        "continuum" => return input("--elasticity continuum: for --model seung only (beam sheets have their own elements)"),
+        "continuum" => {
+            return input("--elasticity continuum: for --model seung only (beam sheets have their own elements)");
+        }
         e => return input(format!("--elasticity {e}: allowed are lattice, continuum")),
     }
     if let Some(s) = o.yield_stress
