@@ -94,6 +94,12 @@ pub struct Sheet {
     /// [`crate::forces::continuum_terms`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub elasticity: Option<String>,
+    /// Node masses (Seung model): "uniform" (every node ρ h A/N; the
+    /// default on a generated lattice) or "lumped" (each node ρ h × a third
+    /// of its triangles' areas: boundary nodes lighter; the default on an
+    /// imported mesh, where triangles may differ in size).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub masses: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub width: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -424,7 +430,14 @@ pub struct Derived {
     pub stretching_modulus: f64,
     /// Model thickness h = 2√2 √(K/k) (m).
     pub model_thickness: f64,
+    /// Mean node mass ρ h A/N (kg).
     pub node_mass: f64,
+    /// The smallest node mass (kg): with lumped masses (a Seung sheet on an
+    /// imported mesh: each node ρ h × a third of its triangles' areas) the
+    /// lightest node's, which bounds the time step; else `node_mass`.
+    pub min_node_mass: f64,
+    /// Lumped node masses (a Seung sheet on an imported mesh).
+    pub lumped_masses: bool,
     /// seung | beam
     pub model: String,
     /// Beam model: the cross-section name (None for Seung).
@@ -544,6 +557,10 @@ pub struct MeshOut {
     pub max_edge: f64,
     /// Largest number of edges at a node (for the time step).
     pub max_degree: usize,
+    /// Smallest and largest node area at rest (a third of the areas of the
+    /// node's triangles; m²): the lumped masses are ρ h times these.
+    pub min_node_area: f64,
+    pub max_node_area: f64,
     pub boundary_loops: usize,
     pub components: usize,
     /// Largest rest dihedral angle (rad): 0 for a flat mesh.
@@ -661,6 +678,10 @@ fn read_sheet_mesh(p: &str, base: Option<&std::path::Path>) -> Result<(SheetMesh
         .max()
         .unwrap_or(0);
     let max_rest_angle = crate::forces::rest_hinges::RestHinges::new(&topo, &x0, 1.0).max_rest_angle();
+    let node_areas = crate::setup::node_areas(&x0, &triangles);
+    let (min_node_area, max_node_area) = node_areas
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, u), &a| (l.min(a), u.max(a)));
     let source = std::fs::canonicalize(&path).unwrap_or(path);
     let out = MeshOut {
         file: p.to_string(),
@@ -671,6 +692,8 @@ fn read_sheet_mesh(p: &str, base: Option<&std::path::Path>) -> Result<(SheetMesh
         mean_edge: q.mean_edge,
         max_edge: q.max_edge,
         max_degree,
+        min_node_area,
+        max_node_area,
         boundary_loops: imp.report.boundary_loops,
         components: imp.report.components,
         max_rest_angle,
@@ -850,6 +873,19 @@ impl Config {
                 ));
             }
         };
+        let lumped = match s.masses.as_deref() {
+            None => s.mesh.is_some() && !is_beam,
+            Some("uniform") => false,
+            Some("lumped") if is_beam => {
+                return Err(invalid(
+                    "sheet.masses",
+                    "lumped",
+                    "the beam model keeps one mass and inertia per node; \"lumped\" is for the Seung model (remove the key or set \"uniform\")",
+                ));
+            }
+            Some("lumped") => true,
+            Some(other) => return Err(invalid("sheet.masses", other, "\"uniform\" or \"lumped\"")),
+        };
         let mut sheet_mesh = None;
         let mut mesh_out = None;
         let (shape, a, width, nodes, ntri, nedges, nhinges, area, enclosing_r, exact_count) = if let Some(mp) = &s.mesh
@@ -859,7 +895,7 @@ impl Config {
                     k,
                     format!("set with sheet.mesh = \"{mp}\""),
                     "an imported mesh is the whole sheet: with sheet.mesh only sheet.perturbation, sheet.seed, \
-                     sheet.initial_state and sheet.elasticity are allowed (remove the lattice keys shape, its sizes, nodes_across, \
+                     sheet.initial_state, sheet.elasticity and sheet.masses are allowed (remove the lattice keys shape, its sizes, nodes_across, \
                      lattice_constant, orientation and fold)",
                 ));
             }
@@ -1206,6 +1242,15 @@ impl Config {
             ));
         }
         let mass = rho * h * area / nodes as f64;
+        // Lumped masses (`sheet.masses`): the lightest node bounds the
+        // time step.
+        let min_mass = match &mesh_out {
+            Some(m) if lumped => rho * h * m.min_node_area,
+            // A generated lattice: a corner node may carry a single
+            // triangle, a third of √3/4 a² (a sixth of an interior node's).
+            None if lumped => rho * h * 3f64.sqrt() / 12.0 * a * a,
+            _ => mass,
+        };
         // Contacts.
         let ct = &self.contacts;
         let triangle_only = [
@@ -1483,13 +1528,13 @@ impl Config {
                 _ => (6.0 * k * deg, kh),
             };
             (
-                ((stretch + 64.0 * kh_eff * deg / (m.min_edge * m.min_edge) + kc_node + kw) / mass).sqrt(),
+                ((stretch + 64.0 * kh_eff * deg / (m.min_edge * m.min_edge) + kc_node + kw) / min_mass).sqrt(),
                 0.0,
                 kappa,
             )
         } else {
             (
-                ((6.0 * k + 64.0 * kh / (a * a) + kc_node + kw) / mass).sqrt(),
+                ((6.0 * k + 64.0 * kh / (a * a) + kc_node + kw) / min_mass).sqrt(),
                 0.0,
                 kappa,
             )
@@ -1503,7 +1548,7 @@ impl Config {
         // in 10¹³ node-steps) may move a
         // node at most 0.1 h per step (thesis §3.5: hot runs need shorter steps).
         let dt_thermal = if kt_max > 0.0 {
-            0.1 * h / (8.0 * (kt_max / mass).sqrt())
+            0.1 * h / (8.0 * (kt_max / min_mass).sqrt())
         } else {
             f64::INFINITY
         };
@@ -1711,6 +1756,8 @@ impl Config {
             stretching_modulus: 2.0 * k / 3f64.sqrt(),
             model_thickness: h_model,
             node_mass: mass,
+            min_node_mass: min_mass,
+            lumped_masses: lumped,
             model: self.model.kind.clone(),
             beam_section: section_name,
             yield_stress,

@@ -281,6 +281,7 @@ fn largest_components(sim: &Simulation) -> (f64, f64) {
 /// chunks (the same bits for any thread count).
 pub(crate) fn power_and_norms(sim: &Simulation, scratch: &mut [[f64; 3]]) -> [f64; 3] {
     let (m, v, f) = (sim.mass, &sim.v, &sim.f);
+    let w = sim.mass_weights();
     let rot = sim.beam.as_ref().map(|b| (b.inertia, &b.w, &b.m));
     par::chunked_reduce(
         v.len(),
@@ -291,8 +292,17 @@ pub(crate) fn power_and_norms(sim: &Simulation, scratch: &mut [[f64; 3]]) -> [f6
             let mut s = [0.0; 3];
             for i in r {
                 s[0] += f[i].dot(v[i]);
-                s[1] += m * v[i].length_squared();
-                s[2] += f[i].length_squared() / m;
+                match w {
+                    // Lumped masses m_i = m̄/w_i.
+                    Some(w) => {
+                        s[1] += m / w[i] * v[i].length_squared();
+                        s[2] += f[i].length_squared() * w[i] / m;
+                    }
+                    None => {
+                        s[1] += m * v[i].length_squared();
+                        s[2] += f[i].length_squared() / m;
+                    }
+                }
                 if let Some((inertia, w, mo)) = rot {
                     s[0] += mo[i].dot(w[i]);
                     s[1] += inertia * w[i].length_squared();
@@ -308,8 +318,17 @@ pub(crate) fn power_and_norms(sim: &Simulation, scratch: &mut [[f64; 3]]) -> [f6
 /// c = |u|/|g| (see [`fire_simulation`]).
 pub(crate) fn mix_velocities(sim: &mut Simulation, alpha: f64, c: f64) {
     let ct = alpha * c / sim.mass;
-    for (v, f) in sim.v.iter_mut().zip(&sim.f) {
-        *v = *v * (1.0 - alpha) + *f * ct;
+    match sim.mass_weights.as_deref() {
+        None => {
+            for (v, f) in sim.v.iter_mut().zip(&sim.f) {
+                *v = *v * (1.0 - alpha) + *f * ct;
+            }
+        }
+        Some(w) => {
+            for ((v, f), w) in sim.v.iter_mut().zip(&sim.f).zip(w) {
+                *v = *v * (1.0 - alpha) + *f * (ct * w);
+            }
+        }
     }
     if let Some(b) = sim.beam.as_mut() {
         let cr = alpha * c / b.inertia;

@@ -984,7 +984,17 @@ pub fn check_report(cfg: &Config, d: &Derived) -> String {
         format!("{:.6e} N/m", d.stretching_modulus),
     );
     line("model thickness 2√2√(K/k)", format!("{:.6e} m", d.model_thickness));
-    line("node mass", format!("{:.6e} kg", d.node_mass));
+    if d.lumped_masses {
+        line(
+            "node mass",
+            format!(
+                "{:.6e} kg mean, lumped (sheet.masses): lightest {:.6e} kg",
+                d.node_mass, d.min_node_mass
+            ),
+        );
+    } else {
+        line("node mass", format!("{:.6e} kg", d.node_mass));
+    }
     if let Some(sec) = &d.beam_section {
         line(
             "model",

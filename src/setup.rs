@@ -70,6 +70,20 @@ pub fn sheet(cfg: &Config, d: &Derived) -> (Vec<DVec3>, Vec<[u32; 3]>) {
     }
 }
 
+/// Each node's area at rest: a third of the areas of its triangles (the
+/// lumped mass of node i is ρ h times it; they sum to the sheet's area).
+pub fn node_areas(x0: &[DVec3], triangles: &[[u32; 3]]) -> Vec<f64> {
+    let mut out = vec![0.0; x0.len()];
+    for t in triangles {
+        let [i, j, k] = t.map(|v| v as usize);
+        let third = (x0[j] - x0[i]).cross(x0[k] - x0[i]).length() / 6.0;
+        for n in [i, j, k] {
+            out[n] += third;
+        }
+    }
+    out
+}
+
 pub fn build(cfg: &Config, d: &Derived) -> Simulation {
     let (x0, triangles) = sheet(cfg, d);
     let topo = Topology::build(x0.len(), &triangles).expect("validated mesh");
@@ -160,6 +174,13 @@ pub fn build(cfg: &Config, d: &Derived) -> Simulation {
         ))),
         _ => None,
     };
+    let lumped = d.lumped_masses.then(|| {
+        let rho_h = cfg.material.density * cfg.material.thickness;
+        node_areas(&x0, &topo.triangles)
+            .into_iter()
+            .map(|a| rho_h * a)
+            .collect::<Vec<f64>>()
+    });
     let mut sim = Simulation::new(
         topo,
         x0,
@@ -172,6 +193,9 @@ pub fn build(cfg: &Config, d: &Derived) -> Simulation {
         contact,
         confinement,
     );
+    if let Some(m) = lumped {
+        sim.set_node_masses(&m);
+    }
     sim.thermostat = d.thermostat;
     sim.metropolis = d.metropolis;
     sim.metropolis_exact = d.metropolis_exact;

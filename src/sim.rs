@@ -168,6 +168,9 @@ struct HalfStepBath {
     decay: f64,
     noise: Option<(crate::thermostat::Thermostat, u64, f64)>,
     offset: usize,
+    /// Per-node factor √(m̄/m_i) on the noise amplitude (lumped masses;
+    /// None: uniform masses).
+    scale: Option<SharedMut<f64>>,
 }
 
 /// One O half step (friction and noise) on the velocity of a node.
@@ -181,7 +184,9 @@ impl OStep for HalfStepBath {
     fn apply(&self, v: DVec3, i: usize) -> DVec3 {
         let mut out = v * self.decay;
         if let Some((t, key, sigma)) = &self.noise {
-            out += DVec3::from_array(t.xi(*key, self.offset + i)) * *sigma;
+            // SAFETY: read only; i < N, the length of the scale array.
+            let s = self.scale.map_or(*sigma, |p| *sigma * unsafe { *p.0.add(i) });
+            out += DVec3::from_array(t.xi(*key, self.offset + i)) * s;
         }
         out
     }
@@ -252,12 +257,24 @@ fn dof_bath(
 /// The closing B(Δt/2) O(Δt/2) of a step on one node; returns the drop of
 /// |v|² (for the dissipation books). One function for the fused and the
 /// separate (`sync`) path, so both give the same bits.
+/// With lumped masses `w` = m̄/m_i of the node: the kick is F Δt/(2 m_i)
+/// and the drop is weighted by m_i/m̄ (w = 1: uniform masses, the same
+/// bits as without weights).
 #[inline(always)]
-fn close_half_step<B: OStep>(v: &mut DVec3, f: DVec3, kick: f64, bath: &B, node: usize) -> f64 {
-    let vv = *v + f * kick;
+fn close_half_step<B: OStep>(v: &mut DVec3, f: DVec3, kick: f64, bath: &B, node: usize, w: f64) -> f64 {
+    let vv = *v + f * (kick * w);
     let v2 = vv.length_squared();
     *v = bath.apply(vv, node);
-    v2 - v.length_squared()
+    (v2 - v.length_squared()) / w
+}
+
+/// The node's mass weight m̄/m_i (1 with uniform masses).
+#[inline(always)]
+fn weight(w: Option<&[f64]>, i: usize) -> f64 {
+    match w {
+        Some(w) => w[i],
+        None => 1.0,
+    }
 }
 
 /// The translational pass of a step: [closing B O of the previous step if
@@ -277,6 +294,7 @@ fn drift_pass<B: OStep>(
     kick: f64,
     dt: f64,
     half_m: f64,
+    w: Option<&[f64]>,
 ) -> [f64; 4] {
     par::chunked_reduce(
         n,
@@ -288,13 +306,14 @@ fn drift_pass<B: OStep>(
             for i in r {
                 // SAFETY: node i belongs to this chunk only.
                 let (xi, vi, fi) = unsafe { (x.get(i), v.get(i), f.get(i)) };
+                let wi = weight(w, i);
                 if pending {
-                    db += close_half_step(vi, *fi, kick, bath_b, i);
+                    db += close_half_step(vi, *fi, kick, bath_b, i, wi);
                 }
                 let v2 = vi.length_squared();
                 let mut vv = bath_a.apply(*vi, i);
-                d += v2 - vv.length_squared();
-                vv += *fi * kick;
+                d += (v2 - vv.length_squared()) / wi;
+                vv += *fi * (kick * wi);
                 *fi = DVec3::ZERO;
                 let dx = vv * dt;
                 m = m.max(dx.length_squared());
@@ -344,7 +363,7 @@ fn rotate_pass<B: OStep>(
                 // q[i] only, before it is written below).
                 let (wi, mi) = unsafe { (w.get(i), m.get(i)) };
                 if pending {
-                    db += close_half_step(wi, *mi, kick, bath_b, i);
+                    db += close_half_step(wi, *mi, kick, bath_b, i, 1.0);
                 }
                 let w2 = wi.length_squared();
                 let mut ww = bath_a.apply(*wi, i);
@@ -366,6 +385,7 @@ fn rotate_pass<B: OStep>(
 /// and the new velocities. Returns [the energy the O step removed
 /// (½ M Σ(|v_before|² − |v_after|²)), Σ|v|² after, Σ|F|², the shadow term
 /// Σ min(lf |F_i|², cap) of `shadow` = (lf, cap)].
+#[allow(clippy::too_many_arguments)]
 fn judged_pass<B: OStep>(
     n: usize,
     scratch: &mut [[f64; 4]],
@@ -374,6 +394,7 @@ fn judged_pass<B: OStep>(
     bath: Option<&B>,
     save: Option<(&[DVec3], SharedMut<DVec3>, SharedMut<DVec3>)>,
     (lf, cap): (f64, f64),
+    w: Option<&[f64]>,
 ) -> [f64; 4] {
     par::chunked_reduce(
         n,
@@ -385,16 +406,17 @@ fn judged_pass<B: OStep>(
             for i in r {
                 // SAFETY: node i belongs to this chunk only.
                 let vi = unsafe { v.get(i) };
+                let wi = weight(w, i);
                 if let Some(b) = bath {
                     let before = vi.length_squared();
                     *vi = b.apply(*vi, i);
-                    d += before - vi.length_squared();
+                    d += (before - vi.length_squared()) / wi;
                 }
                 if kick != 0.0 {
-                    *vi += f[i] * kick;
+                    *vi += f[i] * (kick * wi);
                 }
-                v2 += vi.length_squared();
-                let fi2 = f[i].length_squared();
+                v2 += vi.length_squared() / wi;
+                let fi2 = f[i].length_squared() * wi;
                 f2 += fi2;
                 sh += (lf * fi2).min(cap);
                 if let Some((x, sx, sv)) = &save {
@@ -412,6 +434,7 @@ fn judged_pass<B: OStep>(
 
 /// The closing B(Δt/2) O(Δt/2) on every node (the `sync` of a step);
 /// returns the energy removed, ½ M Σ (|v_before|² − |v_after|²).
+#[allow(clippy::too_many_arguments)]
 fn close_pass<B: OStep>(
     n: usize,
     scratch: &mut [f64],
@@ -420,12 +443,13 @@ fn close_pass<B: OStep>(
     kick: f64,
     bath: &B,
     half_m: f64,
+    w: Option<&[f64]>,
 ) -> f64 {
     par::chunked_sum(n, scratch, |r| {
         let mut d = 0.0;
         for i in r {
             // SAFETY: disjoint chunks.
-            d += close_half_step(unsafe { v.get(i) }, f[i], kick, bath, i);
+            d += close_half_step(unsafe { v.get(i) }, f[i], kick, bath, i, weight(w, i));
         }
         d * half_m
     })
@@ -438,8 +462,13 @@ pub struct Simulation {
     pub x: Vec<DVec3>,
     pub v: Vec<DVec3>,
     pub f: Vec<DVec3>,
-    /// Node mass (kg); uniform over the sheet.
+    /// Node mass (kg): the mean node mass m̄; each node's with
+    /// [`Simulation::set_node_masses`] (lumped masses), else uniform.
     pub mass: f64,
+    /// Lumped masses: w_i = m̄/m_i per node (None: every node m̄).
+    pub(crate) mass_weights: Option<Vec<f64>>,
+    /// √w_i, the factor on each node's noise amplitude.
+    noise_scale: Option<Vec<f64>>,
     /// Time step (s).
     pub dt: f64,
     /// Viscous damping rate γ (1/s): force −γ m v.
@@ -510,6 +539,8 @@ impl Simulation {
             v: vec![DVec3::ZERO; n],
             f: vec![DVec3::ZERO; n],
             mass,
+            mass_weights: None,
+            noise_scale: None,
             dt,
             damping,
             thickness,
@@ -542,6 +573,37 @@ impl Simulation {
         self.x.len()
     }
 
+    /// Give each node its own mass (kg; lumped masses of a mesh sheet):
+    /// `self.mass` becomes their mean m̄, and the integrator, the noise
+    /// (√(k_BT/m_i)), the kinetic energies and the books use m_i. The
+    /// damping rate γ stays one rate for all nodes (friction −γ m_i v).
+    /// Seung sheets only (a beam sheet's rotational inertia is per node
+    /// uniform). Panics on a length other than the node count, a mass that
+    /// is not finite and positive, or a beam sheet.
+    pub fn set_node_masses(&mut self, masses: &[f64]) {
+        assert_eq!(masses.len(), self.nodes(), "one mass per node");
+        assert!(
+            masses.iter().all(|m| m.is_finite() && *m > 0.0),
+            "masses must be finite and positive"
+        );
+        assert!(self.beam.is_none(), "lumped masses are for Seung sheets");
+        let mean = masses.iter().sum::<f64>() / masses.len() as f64;
+        self.mass = mean;
+        let w: Vec<f64> = masses.iter().map(|m| mean / m).collect();
+        self.noise_scale = Some(w.iter().map(|w| w.sqrt()).collect());
+        self.mass_weights = Some(w);
+    }
+
+    /// The mass of node `i` (kg).
+    pub fn node_mass(&self, i: usize) -> f64 {
+        self.mass / self.mass_weights.as_ref().map_or(1.0, |w| w[i])
+    }
+
+    /// The lumped-mass weights m̄/m_i (None: uniform masses).
+    pub fn mass_weights(&self) -> Option<&[f64]> {
+        self.mass_weights.as_deref()
+    }
+
     /// Zero and recompute all forces at the current positions (a beam
     /// sheet's plastic state is not changed).
     pub fn compute_forces(&mut self) {
@@ -559,6 +621,7 @@ impl Simulation {
 
     /// Attach a beam sheet (rotational state at rest) and recompute the forces.
     pub fn set_beam(&mut self, beam: crate::forces::beam::BeamTerm) {
+        assert!(self.mass_weights.is_none(), "lumped masses are for Seung sheets");
         assert_eq!(beam.q.len(), self.nodes());
         self.beam = Some(beam);
         self.compute_forces();
@@ -659,6 +722,7 @@ impl Simulation {
                 SharedMut::new(&mut self.saved.1),
             )),
             cap,
+            self.mass_weights.as_deref(),
         );
         // The energy the test judges: with `metropolis_exact`, H = V + ½ m v²
         // (exact canonical sampling); otherwise the shadow energy
@@ -793,6 +857,7 @@ impl Simulation {
             0.0,
             &close,
             half_m,
+            self.mass_weights.as_deref(),
         );
         self.f = f;
         self.dissipated += half_m * d_open + d_close;
@@ -860,6 +925,7 @@ impl Simulation {
             decay: 1.0,
             noise: None,
             offset: 0,
+            scale: None,
         };
         let work0 = self.work;
         let (mut moved, mut v2, mut f2, mut shadow) = (0.0f64, 0.0, 0.0, 0.0);
@@ -882,6 +948,7 @@ impl Simulation {
                 kick,
                 h,
                 half_m,
+                self.mass_weights.as_deref(),
             );
             let d = max_d2.sqrt();
             if !d.is_finite() {
@@ -904,6 +971,7 @@ impl Simulation {
                 None,
                 None,
                 cap,
+                self.mass_weights.as_deref(),
             );
         }
         Ok(Proposal {
@@ -955,6 +1023,7 @@ impl Simulation {
                 kick,
                 dt,
                 half_m,
+                self.mass_weights.as_deref(),
             )
         } else {
             let bath_b = self.half_step_bath(self.step.wrapping_sub(1), 1);
@@ -971,6 +1040,7 @@ impl Simulation {
                 kick,
                 dt,
                 half_m,
+                self.mass_weights.as_deref(),
             )
         };
         if pending {
@@ -1032,10 +1102,28 @@ impl Simulation {
             let q = SharedMut::new_ptr(b.q.as_ptr());
             let st = self.step.wrapping_sub(1);
             let bath = dof_bath(q, &b.o_coef, n, self.thermostat, st, 1, false, self.mass);
-            close_pass(n, &mut self.scratch1, v, f, kick, &bath, half_m)
+            close_pass(
+                n,
+                &mut self.scratch1,
+                v,
+                f,
+                kick,
+                &bath,
+                half_m,
+                self.mass_weights.as_deref(),
+            )
         } else {
             let bath = self.half_step_bath(self.step.wrapping_sub(1), 1);
-            close_pass(n, &mut self.scratch1, v, f, kick, &bath, half_m)
+            close_pass(
+                n,
+                &mut self.scratch1,
+                v,
+                f,
+                kick,
+                &bath,
+                half_m,
+                self.mass_weights.as_deref(),
+            )
         };
         self.dissipated += diss;
         self.close_rotation();
@@ -1053,6 +1141,7 @@ impl Simulation {
             decay,
             noise,
             offset: self.nodes(),
+            scale: None,
         }
     }
 
@@ -1130,9 +1219,9 @@ impl Simulation {
         let (w, m) = (SharedMut::new(&mut b.w), &b.m);
         let diss = if dof {
             let bath = dof_bath(q, &b.o_coef, n, therm, step, 1, true, inertia);
-            close_pass(n, &mut self.scratch1, w, m, kick, &bath, half_i)
+            close_pass(n, &mut self.scratch1, w, m, kick, &bath, half_i, None)
         } else {
-            close_pass(n, &mut self.scratch1, w, m, kick, &bath, half_i)
+            close_pass(n, &mut self.scratch1, w, m, kick, &bath, half_i, None)
         };
         self.dissipated += diss;
     }
@@ -1149,6 +1238,7 @@ impl Simulation {
             decay,
             noise,
             offset: 0,
+            scale: self.noise_scale.as_ref().map(|s| SharedMut::new_ptr(s.as_ptr())),
         }
     }
 
@@ -1160,7 +1250,11 @@ impl Simulation {
     /// Kinetic energy ½ m Σ v² at the full step (J).
     pub fn kinetic_energy(&self) -> f64 {
         assert!(!self.pending, "kinetic energy asked before Simulation::sync");
-        0.5 * self.mass * self.v.iter().map(|v| v.length_squared()).sum::<f64>() + self.rotational_kinetic_energy()
+        let v2: f64 = match &self.mass_weights {
+            None => self.v.iter().map(|v| v.length_squared()).sum(),
+            Some(w) => self.v.iter().zip(w).map(|(v, w)| v.length_squared() / w).sum(),
+        };
+        0.5 * self.mass * v2 + self.rotational_kinetic_energy()
     }
 
     /// Rotational kinetic energy ½ I Σ ω² at the full step (J; 0 without rotations).
@@ -1177,7 +1271,10 @@ impl Simulation {
     /// so the books do not pick up the O((ωΔt)²) oscillation that ½ m v²
     /// has in the stiff lattice modes.
     pub fn leapfrog_kinetic_energy(&self) -> f64 {
-        let f2: f64 = self.f.iter().map(|f| f.length_squared()).sum();
+        let f2: f64 = match &self.mass_weights {
+            None => self.f.iter().map(|f| f.length_squared()).sum(),
+            Some(w) => self.f.iter().zip(w).map(|(f, w)| f.length_squared() * w).sum(),
+        };
         let rot = self.beam.as_ref().map_or(0.0, |b| {
             self.dt * self.dt / (8.0 * b.inertia) * b.m.iter().map(|m| m.length_squared()).sum::<f64>()
         });

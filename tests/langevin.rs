@@ -772,3 +772,74 @@ stop_volume_fraction = 0.3
     let given = derive("[thermostat]\ntemperature = \"1 kappa\"", "stiffness = 2.0e4");
     assert_eq!(given.wall_stiffness, 2.0e4);
 }
+
+/// Tethered nodes with lumped masses 1, 2 and 4 in turn (mean 7/3): each
+/// mass class has ⟨v²⟩ = 3k_BT/m_i, the kinetic temperature is the bath's
+/// and the potential energy its equipartition value, with the plain and
+/// with the Metropolis-judged (exact energy) step; at zero temperature
+/// and no friction a displaced node crosses its rest position after a
+/// quarter period (π/2)√(m_i/k).
+#[test]
+fn lumped_masses_give_each_node_its_own_equipartition_and_frequency() {
+    let masses: Vec<f64> = (0..600).map(|i| [1.0, 2.0, 4.0][i % 3]).collect();
+    for judged in [false, true] {
+        // ωΔt = 0.05 for the mean mass, 0.076 for the lightest node.
+        let (mut sim, kt) = tethers(600, 0.05);
+        sim.set_node_masses(&masses);
+        assert!((sim.mass - 7.0 / 3.0).abs() < 1e-12 && (sim.node_mass(0) - 1.0).abs() < 1e-12);
+        sim.metropolis = judged;
+        sim.metropolis_exact = judged;
+        for _ in 0..2000 {
+            sim.step().unwrap();
+        }
+        let (mut v2, mut tk, mut pe, n) = ([0.0; 3], 0.0, 0.0, 3000);
+        for _ in 0..n {
+            for _ in 0..5 {
+                sim.step().unwrap();
+            }
+            pe += sim.energies.stretching;
+            sim.sync();
+            tk += sim.kinetic_temperature();
+            for (i, v) in sim.v.iter().enumerate() {
+                v2[i % 3] += v.length_squared() / (200.0 * n as f64);
+            }
+        }
+        let pe = pe / n as f64 / (1.5 * 600.0 * kt);
+        let tk = tk / n as f64 / kt;
+        let classes: Vec<f64> = (0..3).map(|c| v2[c] / (3.0 * kt / masses[c])).collect();
+        eprintln!(
+            "lumped masses (judged {judged}): ⟨v²⟩/(3kT/m) = {classes:?}, T_kin/T = {tk:.4}, ⟨V⟩/(3NkT/2) = {pe:.4}"
+        );
+        for c in &classes {
+            assert!((c - 1.0).abs() < 0.03, "velocity variance per mass class {classes:?}");
+        }
+        assert!((tk - 1.0).abs() < 0.02, "kinetic temperature {tk}");
+        assert!((pe - 1.0).abs() < 0.03, "potential energy ratio {pe}");
+    }
+    // Zero temperature, no friction: quarter periods.
+    let (mut sim, _) = tethers(3, 0.01);
+    sim.thermostat = None;
+    sim.damping = 0.0;
+    sim.set_node_masses(&masses[..3]);
+    for p in sim.x.iter_mut() {
+        p.y = 0.1;
+    }
+    sim.compute_forces();
+    let mut crossed = [f64::NAN; 3];
+    while crossed.iter().any(|c| c.is_nan()) {
+        sim.step().unwrap();
+        for (c, p) in crossed.iter_mut().zip(&sim.x) {
+            if c.is_nan() && p.y <= 0.0 {
+                *c = sim.time;
+            }
+        }
+    }
+    for i in 0..3 {
+        let quarter = std::f64::consts::FRAC_PI_2 * (masses[i] / 50.0).sqrt();
+        assert!(
+            (crossed[i] / quarter - 1.0).abs() < 0.01,
+            "node {i}: {} vs {quarter}",
+            crossed[i]
+        );
+    }
+}

@@ -632,8 +632,8 @@ fn last_row(dir: &Path) -> Vec<f64> {
 fn a_flat_mesh_written_from_the_lattice_crumples_like_the_lattice() {
     // Same nodes, triangles, perturbation (along the +z normals) and, with
     // the constants that depend on a or on the node degree pinned, the same
-    // dynamics: only the node mass (ρ h A / N, A summed by another routine)
-    // can differ in the last bits.
+    // dynamics: only the node masses (A summed by another routine) can
+    // differ in the last bits.
     let d = tmp("flat");
     std::fs::create_dir_all(&d).unwrap();
     let m = generate(Shape::Disk { diameter: 20.0 * A }, A, 0.0);
@@ -647,12 +647,18 @@ fn a_flat_mesh_written_from_the_lattice_crumples_like_the_lattice() {
                   [confinement]\nkind = \"sphere\"\ninitial_radius = 1.6e-3\nshrink_speed = 5.0\n\
                   stop_volume_fraction = 0.3\n[output]\nsnapshots = false\n";
     let head = format!("[material]\nyoungs_modulus = 1.0e9\nthickness = {H:e}\ndensity = 1000.0\n");
+    // The lattice and the mesh with uniform masses (the lattice's
+    // default), then both with lumped masses (the mesh's default).
+    let lattice = format!(
+        "[sheet]\nshape = \"disk\"\ndiameter = {:e}\nlattice_constant = {A:e}\nperturbation = 1.5e-6\n",
+        20.0 * A
+    );
+    let mesh = "[sheet]\nmesh = \"flat.obj\"\nperturbation = 1.5e-6\n";
     let sheets = [
-        format!(
-            "[sheet]\nshape = \"disk\"\ndiameter = {:e}\nlattice_constant = {A:e}\nperturbation = 1.5e-6\n",
-            20.0 * A
-        ),
-        "[sheet]\nmesh = \"flat.obj\"\nperturbation = 1.5e-6\n".to_string(),
+        lattice.clone(),
+        format!("{mesh}masses = \"uniform\"\n"),
+        format!("{lattice}masses = \"lumped\"\n"),
+        mesh.to_string(),
     ];
     let mut rows = Vec::new();
     for (k, sheet) in sheets.iter().enumerate() {
@@ -663,15 +669,20 @@ fn a_flat_mesh_written_from_the_lattice_crumples_like_the_lattice() {
         assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
         rows.push(last_row(&out));
     }
-    assert_eq!(rows[0][0], rows[1][0], "steps");
-    // stretching, bending, wall, total, work, contacts (pairs)
-    for c in [4, 5, 7, 9, 10, 16] {
-        let (a, b) = (rows[0][c], rows[1][c]);
-        assert!(
-            a > 0.0 && ((a - b) / a).abs() < 1e-7,
-            "column {c}: lattice {a:e}, mesh {b:e}"
-        );
+    for (l, m) in [(0, 1), (2, 3)] {
+        assert_eq!(rows[l][0], rows[m][0], "steps");
+        // stretching, bending, wall, total, work, contacts (pairs)
+        for c in [4, 5, 7, 9, 10, 16] {
+            let (a, b) = (rows[l][c], rows[m][c]);
+            assert!(
+                a > 0.0 && ((a - b) / a).abs() < 1e-7,
+                "column {c}: lattice {a:e}, mesh {b:e} (runs {l}, {m})"
+            );
+        }
     }
+    // Lumped masses (boundary nodes lighter) change the dynamics.
+    let (u, l) = (rows[0][9], rows[2][9]);
+    assert!(((u - l) / u).abs() > 1e-4, "total energy: uniform {u:e}, lumped {l:e}");
     let _ = std::fs::remove_dir_all(d);
 }
 
