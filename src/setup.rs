@@ -259,4 +259,41 @@ mod tests {
                 .is_err()
         );
     }
+
+    #[test]
+    fn lumped_masses_sum_to_the_sheets_mass_and_are_refused_for_beams() {
+        // A lattice with lumped masses: boundary nodes lighter, the sum the
+        // sheet's ρ h A, the mean the uniform mass, and the time step set
+        // by the lightest possible node (a sixth of the interior's).
+        let text = DEFAULT_CONFIG.replacen("seed = 1 ", "masses = \"lumped\"\nseed = 1 ", 1);
+        let cfg = Config::from_toml(&text).unwrap();
+        let d = cfg.derive().unwrap();
+        let uniform = Config::from_toml(DEFAULT_CONFIG).unwrap().derive().unwrap();
+        assert!(d.lumped_masses && !uniform.lumped_masses);
+        assert!(
+            (d.min_node_mass / d.node_mass - 1.0 / 6.0).abs() < 0.02,
+            "{} {}",
+            d.min_node_mass,
+            d.node_mass
+        );
+        assert!(d.time_step < 0.5 * uniform.time_step && d.time_step > 0.35 * uniform.time_step);
+        let sim = build(&cfg, &d);
+        let total: f64 = (0..sim.nodes()).map(|i| sim.node_mass(i)).sum();
+        assert!((total / (d.node_mass * sim.nodes() as f64) - 1.0).abs() < 1e-12);
+        let (lo, hi) = (0..sim.nodes())
+            .map(|i| sim.node_mass(i) / d.node_mass)
+            .fold((f64::INFINITY, 0.0f64), |(l, u), m| (l.min(m), u.max(m)));
+        // Interior nodes: six triangles, √3/2 a² (a little above the mean,
+        // which the lighter boundary pulls down); corners one or two.
+        assert!(lo < 0.4 && hi > 1.0 && hi < 1.1, "{lo} {hi}");
+        for (bad, key) in [("masses = \"heavy\"", "sheet.masses")] {
+            let cfg =
+                Config::from_toml(&DEFAULT_CONFIG.replacen("seed = 1 ", &format!("{bad}\nseed = 1 "), 1)).unwrap();
+            assert!(cfg.derive().unwrap_err().to_string().contains(key));
+        }
+        let beam = text.replacen("kind = \"seung\"", "kind = \"beam\"", 1);
+        assert_ne!(beam, text);
+        let e = Config::from_toml(&beam).unwrap().derive().unwrap_err().to_string();
+        assert!(e.contains("sheet.masses") && e.contains("beam"), "{e}");
+    }
 }

@@ -96,6 +96,12 @@ fn bad_configs_are_refused_with_the_key_and_exit_status_2() {
             "shape = \"square\"\nelasticity = \"continuum\"",
             "sheet.elasticity",
         ),
+        (
+            "masses",
+            "shape = \"square\"",
+            "shape = \"square\"\nmasses = \"heavy\"",
+            "sheet.masses",
+        ),
         ("model", "kind = \"seung\" ", "kind = \"rods\" ", "model.kind"),
         (
             "section",

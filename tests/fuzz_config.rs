@@ -39,6 +39,7 @@ const SECTIONS: &[(&str, &[&str])] = &[
             "perturbation",
             "seed",
             "elasticity",
+            "masses",
         ],
     ),
     ("model", &["kind", "spring_constant", "hinge_constant"]),
@@ -112,12 +113,14 @@ fn value(r: &mut Rng, key: &str) -> String {
         "\"sphere\"",
         "\"lattice\"",
         "\"continuum\"",
+        "\"lumped\"",
+        "\"uniform\"",
         "\"é\\u0000\"",
     ];
     let other = ["true", "false", "[]", "[1, 2]", "{ a = 1 }", "1979-05-27"];
     match r.next() % 10 {
         0..=5 => r.pick(&numbers).to_string(),
-        6 | 7 if matches!(key, "shape" | "kind" | "elasticity") => r.pick(&strings).to_string(),
+        6 | 7 if matches!(key, "shape" | "kind" | "elasticity" | "masses") => r.pick(&strings).to_string(),
         6 => r.pick(&strings).to_string(),
         _ => r.pick(&other).to_string(),
     }
