@@ -286,11 +286,8 @@ mod tests {
         // Interior nodes: six triangles, √3/2 a² (a little above the mean,
         // which the lighter boundary pulls down); corners one or two.
         assert!(lo < 0.4 && hi > 1.0 && hi < 1.1, "{lo} {hi}");
-        for (bad, key) in [("masses = \"heavy\"", "sheet.masses")] {
-            let cfg =
-                Config::from_toml(&DEFAULT_CONFIG.replacen("seed = 1 ", &format!("{bad}\nseed = 1 "), 1)).unwrap();
-            assert!(cfg.derive().unwrap_err().to_string().contains(key));
-        }
+        let cfg = Config::from_toml(&DEFAULT_CONFIG.replacen("seed = 1 ", "masses = \"heavy\"\nseed = 1 ", 1)).unwrap();
+        assert!(cfg.derive().unwrap_err().to_string().contains("sheet.masses"));
         let beam = text.replacen("kind = \"seung\"", "kind = \"beam\"", 1);
         assert_ne!(beam, text);
         let e = Config::from_toml(&beam).unwrap().derive().unwrap_err().to_string();
