@@ -261,20 +261,64 @@ fn dof_bath(
 /// and the drop is weighted by m_i/m̄ (w = 1: uniform masses, the same
 /// bits as without weights).
 #[inline(always)]
-fn close_half_step<B: OStep>(v: &mut DVec3, f: DVec3, kick: f64, bath: &B, node: usize, w: f64) -> f64 {
+fn close_half_step<B: OStep>(v: &mut DVec3, f: DVec3, kick: f64, bath: &B, node: usize, (w, inv): (f64, f64)) -> f64 {
     let vv = *v + f * (kick * w);
     let v2 = vv.length_squared();
     *v = bath.apply(vv, node);
-    (v2 - v.length_squared()) / w
+    (v2 - v.length_squared()) * inv
 }
 
-/// The node's mass weight m̄/m_i (1 with uniform masses).
-#[inline(always)]
-fn weight(w: Option<&[f64]>, i: usize) -> f64 {
-    match w {
-        Some(w) => w[i],
-        None => 1.0,
+/// The nodes' mass weights w_i = m̄/m_i and their inverses m_i/m̄: the
+/// passes are monomorphised for [`Uniform`] (w = 1, folded away: the
+/// same code and bits as without weights) and for [`Lumped`].
+trait Weights: Copy + Sync {
+    fn w(&self, i: usize) -> f64;
+    fn inv(&self, i: usize) -> f64;
+}
+
+#[derive(Clone, Copy)]
+struct Uniform;
+
+impl Weights for Uniform {
+    #[inline(always)]
+    fn w(&self, _: usize) -> f64 {
+        1.0
     }
+    #[inline(always)]
+    fn inv(&self, _: usize) -> f64 {
+        1.0
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Lumped<'a>(&'a [f64], &'a [f64]);
+
+impl Weights for Lumped<'_> {
+    #[inline(always)]
+    fn w(&self, i: usize) -> f64 {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn inv(&self, i: usize) -> f64 {
+        self.1[i]
+    }
+}
+
+/// `$body` with `$w` bound to the mass weights `$mw` (an
+/// `Option<(&[f64], &[f64])>`): [`Uniform`] or [`Lumped`].
+macro_rules! with_weights {
+    ($mw:expr, $w:ident => $body:expr) => {
+        match $mw {
+            None => {
+                let $w = Uniform;
+                $body
+            }
+            Some((a, b)) => {
+                let $w = Lumped(a, b);
+                $body
+            }
+        }
+    };
 }
 
 /// The translational pass of a step: [closing B O of the previous step if
@@ -282,7 +326,7 @@ fn weight(w: Option<&[f64]>, i: usize) -> f64 {
 /// (pending half), dissipated, max squared displacement, max squared
 /// displacement since the contact-list build].
 #[allow(clippy::too_many_arguments)]
-fn drift_pass<B: OStep>(
+fn drift_pass<B: OStep, W: Weights>(
     n: usize,
     scratch: &mut [[f64; 4]],
     (x, v, f): (SharedMut<DVec3>, SharedMut<DVec3>, SharedMut<DVec3>),
@@ -294,7 +338,7 @@ fn drift_pass<B: OStep>(
     kick: f64,
     dt: f64,
     half_m: f64,
-    w: Option<&[f64]>,
+    w: W,
 ) -> [f64; 4] {
     par::chunked_reduce(
         n,
@@ -306,13 +350,13 @@ fn drift_pass<B: OStep>(
             for i in r {
                 // SAFETY: node i belongs to this chunk only.
                 let (xi, vi, fi) = unsafe { (x.get(i), v.get(i), f.get(i)) };
-                let wi = weight(w, i);
+                let (wi, inv) = (w.w(i), w.inv(i));
                 if pending {
-                    db += close_half_step(vi, *fi, kick, bath_b, i, wi);
+                    db += close_half_step(vi, *fi, kick, bath_b, i, (wi, inv));
                 }
                 let v2 = vi.length_squared();
                 let mut vv = bath_a.apply(*vi, i);
-                d += (v2 - vv.length_squared()) / wi;
+                d += (v2 - vv.length_squared()) * inv;
                 vv += *fi * (kick * wi);
                 *fi = DVec3::ZERO;
                 let dx = vv * dt;
@@ -363,7 +407,7 @@ fn rotate_pass<B: OStep>(
                 // q[i] only, before it is written below).
                 let (wi, mi) = unsafe { (w.get(i), m.get(i)) };
                 if pending {
-                    db += close_half_step(wi, *mi, kick, bath_b, i, 1.0);
+                    db += close_half_step(wi, *mi, kick, bath_b, i, (1.0, 1.0));
                 }
                 let w2 = wi.length_squared();
                 let mut ww = bath_a.apply(*wi, i);
@@ -386,7 +430,7 @@ fn rotate_pass<B: OStep>(
 /// (½ M Σ(|v_before|² − |v_after|²)), Σ|v|² after, Σ|F|², the shadow term
 /// Σ min(lf |F_i|², cap) of `shadow` = (lf, cap)].
 #[allow(clippy::too_many_arguments)]
-fn judged_pass<B: OStep>(
+fn judged_pass<B: OStep, W: Weights>(
     n: usize,
     scratch: &mut [[f64; 4]],
     (v, f): (SharedMut<DVec3>, &[DVec3]),
@@ -394,7 +438,7 @@ fn judged_pass<B: OStep>(
     bath: Option<&B>,
     save: Option<(&[DVec3], SharedMut<DVec3>, SharedMut<DVec3>)>,
     (lf, cap): (f64, f64),
-    w: Option<&[f64]>,
+    w: W,
 ) -> [f64; 4] {
     par::chunked_reduce(
         n,
@@ -406,16 +450,16 @@ fn judged_pass<B: OStep>(
             for i in r {
                 // SAFETY: node i belongs to this chunk only.
                 let vi = unsafe { v.get(i) };
-                let wi = weight(w, i);
+                let (wi, inv) = (w.w(i), w.inv(i));
                 if let Some(b) = bath {
                     let before = vi.length_squared();
                     *vi = b.apply(*vi, i);
-                    d += (before - vi.length_squared()) / wi;
+                    d += (before - vi.length_squared()) * inv;
                 }
                 if kick != 0.0 {
                     *vi += f[i] * (kick * wi);
                 }
-                v2 += vi.length_squared() / wi;
+                v2 += vi.length_squared() * inv;
                 let fi2 = f[i].length_squared() * wi;
                 f2 += fi2;
                 sh += (lf * fi2).min(cap);
@@ -435,7 +479,7 @@ fn judged_pass<B: OStep>(
 /// The closing B(Δt/2) O(Δt/2) on every node (the `sync` of a step);
 /// returns the energy removed, ½ M Σ (|v_before|² − |v_after|²).
 #[allow(clippy::too_many_arguments)]
-fn close_pass<B: OStep>(
+fn close_pass<B: OStep, W: Weights>(
     n: usize,
     scratch: &mut [f64],
     v: SharedMut<DVec3>,
@@ -443,13 +487,13 @@ fn close_pass<B: OStep>(
     kick: f64,
     bath: &B,
     half_m: f64,
-    w: Option<&[f64]>,
+    w: W,
 ) -> f64 {
     par::chunked_sum(n, scratch, |r| {
         let mut d = 0.0;
         for i in r {
             // SAFETY: disjoint chunks.
-            d += close_half_step(unsafe { v.get(i) }, f[i], kick, bath, i, weight(w, i));
+            d += close_half_step(unsafe { v.get(i) }, f[i], kick, bath, i, (w.w(i), w.inv(i)));
         }
         d * half_m
     })
@@ -467,6 +511,8 @@ pub struct Simulation {
     pub mass: f64,
     /// Lumped masses: w_i = m̄/m_i per node (None: every node m̄).
     pub(crate) mass_weights: Option<Vec<f64>>,
+    /// Their inverses m_i/m̄.
+    mass_inv: Option<Vec<f64>>,
     /// √w_i, the factor on each node's noise amplitude.
     noise_scale: Option<Vec<f64>>,
     /// Time step (s).
@@ -540,6 +586,7 @@ impl Simulation {
             f: vec![DVec3::ZERO; n],
             mass,
             mass_weights: None,
+            mass_inv: None,
             noise_scale: None,
             dt,
             damping,
@@ -591,6 +638,7 @@ impl Simulation {
         self.mass = mean;
         let w: Vec<f64> = masses.iter().map(|m| mean / m).collect();
         self.noise_scale = Some(w.iter().map(|w| w.sqrt()).collect());
+        self.mass_inv = Some(masses.iter().map(|m| m / mean).collect());
         self.mass_weights = Some(w);
     }
 
@@ -710,7 +758,7 @@ impl Simulation {
         }
         let lf = dt * dt / (8.0 * self.mass);
         let cap = (lf, SHADOW_CAP * kt);
-        let [d_open, v2_0, f2_0, shadow_0] = judged_pass(
+        let [d_open, v2_0, f2_0, shadow_0] = with_weights!(self.mass_weights.as_deref().zip(self.mass_inv.as_deref()), w => judged_pass(
             n,
             &mut self.scratch,
             (SharedMut::new(&mut self.v), &self.f),
@@ -722,8 +770,8 @@ impl Simulation {
                 SharedMut::new(&mut self.saved.1),
             )),
             cap,
-            self.mass_weights.as_deref(),
-        );
+            w,
+        ));
         // The energy the test judges: with `metropolis_exact`, H = V + ½ m v²
         // (exact canonical sampling); otherwise the shadow energy
         // H̃ = H − Σ min(Δt²|F_i|²/(8m), SHADOW_CAP k_BT). Velocity Verlet
@@ -849,7 +897,7 @@ impl Simulation {
         // O(Δt/2).
         let close = self.half_step_bath(self.step, 1);
         let f = std::mem::take(&mut self.f);
-        let d_close = close_pass(
+        let d_close = with_weights!(self.mass_weights.as_deref().zip(self.mass_inv.as_deref()), w => close_pass(
             n,
             &mut self.scratch1,
             SharedMut::new(&mut self.v),
@@ -857,8 +905,8 @@ impl Simulation {
             0.0,
             &close,
             half_m,
-            self.mass_weights.as_deref(),
-        );
+            w,
+        ));
         self.f = f;
         self.dissipated += half_m * d_open + d_close;
         self.step += 1;
@@ -936,7 +984,7 @@ impl Simulation {
                 SharedMut::new(&mut self.v),
                 SharedMut::new(&mut self.f),
             );
-            let [_, _, max_d2, max_b2] = drift_pass(
+            let [_, _, max_d2, max_b2] = with_weights!(self.mass_weights.as_deref().zip(self.mass_inv.as_deref()), w => drift_pass(
                 n,
                 &mut self.scratch,
                 (x, v, fp),
@@ -948,8 +996,8 @@ impl Simulation {
                 kick,
                 h,
                 half_m,
-                self.mass_weights.as_deref(),
-            );
+                w,
+            ));
             let d = max_d2.sqrt();
             if !d.is_finite() {
                 return Err(BlowUp::NonFinite {
@@ -963,7 +1011,7 @@ impl Simulation {
                 c.advance(h);
             }
             self.accumulate_forces_with(Some(max_b2.sqrt()), true);
-            [_, v2, f2, shadow] = judged_pass::<HalfStepBath>(
+            [_, v2, f2, shadow] = with_weights!(self.mass_weights.as_deref().zip(self.mass_inv.as_deref()), w => judged_pass::<HalfStepBath, _>(
                 n,
                 &mut self.scratch,
                 (SharedMut::new(&mut self.v), &self.f),
@@ -971,8 +1019,8 @@ impl Simulation {
                 None,
                 None,
                 cap,
-                self.mass_weights.as_deref(),
-            );
+                w,
+            ));
         }
         Ok(Proposal {
             h: self.energies.potential() + half_m * v2 - (self.work - work0),
@@ -1011,7 +1059,7 @@ impl Simulation {
             let q = SharedMut::new_ptr(b.q.as_ptr());
             let bath = |st: u64, half| dof_bath(q, &b.o_coef, n, self.thermostat, st, half, false, self.mass);
             let (bath_b, bath_a) = (bath(self.step.wrapping_sub(1), 1), bath(self.step, 0));
-            drift_pass(
+            with_weights!(self.mass_weights.as_deref().zip(self.mass_inv.as_deref()), w => drift_pass(
                 n,
                 &mut self.scratch,
                 (x, v, f),
@@ -1023,12 +1071,12 @@ impl Simulation {
                 kick,
                 dt,
                 half_m,
-                self.mass_weights.as_deref(),
-            )
+                w,
+            ))
         } else {
             let bath_b = self.half_step_bath(self.step.wrapping_sub(1), 1);
             let bath_a = self.half_step_bath(self.step, 0);
-            drift_pass(
+            with_weights!(self.mass_weights.as_deref().zip(self.mass_inv.as_deref()), w => drift_pass(
                 n,
                 &mut self.scratch,
                 (x, v, f),
@@ -1040,8 +1088,8 @@ impl Simulation {
                 kick,
                 dt,
                 half_m,
-                self.mass_weights.as_deref(),
-            )
+                w,
+            ))
         };
         if pending {
             self.dissipated += diss_b;
@@ -1102,7 +1150,7 @@ impl Simulation {
             let q = SharedMut::new_ptr(b.q.as_ptr());
             let st = self.step.wrapping_sub(1);
             let bath = dof_bath(q, &b.o_coef, n, self.thermostat, st, 1, false, self.mass);
-            close_pass(
+            with_weights!(self.mass_weights.as_deref().zip(self.mass_inv.as_deref()), w => close_pass(
                 n,
                 &mut self.scratch1,
                 v,
@@ -1110,11 +1158,11 @@ impl Simulation {
                 kick,
                 &bath,
                 half_m,
-                self.mass_weights.as_deref(),
-            )
+                w,
+            ))
         } else {
             let bath = self.half_step_bath(self.step.wrapping_sub(1), 1);
-            close_pass(
+            with_weights!(self.mass_weights.as_deref().zip(self.mass_inv.as_deref()), w => close_pass(
                 n,
                 &mut self.scratch1,
                 v,
@@ -1122,8 +1170,8 @@ impl Simulation {
                 kick,
                 &bath,
                 half_m,
-                self.mass_weights.as_deref(),
-            )
+                w,
+            ))
         };
         self.dissipated += diss;
         self.close_rotation();
@@ -1219,9 +1267,9 @@ impl Simulation {
         let (w, m) = (SharedMut::new(&mut b.w), &b.m);
         let diss = if dof {
             let bath = dof_bath(q, &b.o_coef, n, therm, step, 1, true, inertia);
-            close_pass(n, &mut self.scratch1, w, m, kick, &bath, half_i, None)
+            close_pass(n, &mut self.scratch1, w, m, kick, &bath, half_i, Uniform)
         } else {
-            close_pass(n, &mut self.scratch1, w, m, kick, &bath, half_i, None)
+            close_pass(n, &mut self.scratch1, w, m, kick, &bath, half_i, Uniform)
         };
         self.dissipated += diss;
     }
