@@ -81,6 +81,23 @@ fn run(args: &[&str], cwd: &Path) -> std::process::Output {
     bin().args(args).current_dir(cwd).output().unwrap()
 }
 
+/// A run's summary: completed at Φ = 0.2 (within 0.01) with a balance
+/// error below 10⁻².
+fn assert_completed_to_phi_0_2(summary: &serde_json::Value) {
+    assert!(
+        summary["status"].as_str().unwrap().starts_with("completed"),
+        "{summary}"
+    );
+    assert!(
+        (0.2..0.21).contains(&summary["volume_fraction"].as_f64().unwrap()),
+        "{summary}"
+    );
+    assert!(
+        summary["relative_balance_error"].as_f64().unwrap().abs() < 1e-2,
+        "{summary}"
+    );
+}
+
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
@@ -487,18 +504,7 @@ fn a_continuum_mesh_sheet_crumples_with_the_same_bits_on_one_and_two_threads() {
     assert!(common::assert_same_outputs(&outs[0], &outs[1]) >= 3);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(outs[0].join("summary.json")).unwrap()).unwrap();
-    assert!(
-        summary["status"].as_str().unwrap().starts_with("completed"),
-        "{summary}"
-    );
-    assert!(
-        (0.2..0.21).contains(&summary["volume_fraction"].as_f64().unwrap()),
-        "{summary}"
-    );
-    assert!(
-        summary["relative_balance_error"].as_f64().unwrap().abs() < 1e-2,
-        "{summary}"
-    );
+    assert_completed_to_phi_0_2(&summary);
     let resolved = std::fs::read_to_string(outs[0].join("config.resolved.toml")).unwrap();
     assert!(resolved.contains("elasticity = \"continuum\""), "{resolved}");
     assert!(resolved.contains("continuum_membrane = true"), "{resolved}");
@@ -734,17 +740,6 @@ fn crumple_mesh_disc_writes_a_lattice_free_disc_that_crumples_with_the_continuum
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert!(
-        summary["status"].as_str().unwrap().starts_with("completed"),
-        "{summary}"
-    );
-    assert!(
-        (0.2..0.21).contains(&summary["volume_fraction"].as_f64().unwrap()),
-        "{summary}"
-    );
-    assert!(
-        summary["relative_balance_error"].as_f64().unwrap().abs() < 1e-2,
-        "{summary}"
-    );
+    assert_completed_to_phi_0_2(&summary);
     let _ = std::fs::remove_dir_all(d);
 }

@@ -385,20 +385,25 @@ pub fn quasi_static(
     Ok(out)
 }
 
-/// Energy of the elastic elements whose nodes are all in `held` (they are
-/// carried rigidly by clamps, so their energy is a constant of the set-up,
-/// not a response of the sheet).
-pub fn held_element_energy(topo: &Topology, x0: &[DVec3], x: &[DVec3], held: &[bool], lat: &Lattice) -> f64 {
+/// The topology of the triangles whose three nodes are all in `held`
+/// (None if there are none), on the full node numbering.
+pub fn held_topology(topo: &Topology, held: &[bool]) -> Option<Topology> {
     let tris: Vec<[u32; 3]> = topo
         .triangles
         .iter()
         .copied()
         .filter(|t| t.iter().all(|&i| held[i as usize]))
         .collect();
-    if tris.is_empty() {
+    (!tris.is_empty()).then(|| Topology::build(topo.nodes, &tris).expect("a subset of a valid mesh"))
+}
+
+/// Energy of the elastic elements whose nodes are all in `held` (they are
+/// carried rigidly by clamps, so their energy is a constant of the set-up,
+/// not a response of the sheet).
+pub fn held_element_energy(topo: &Topology, x0: &[DVec3], x: &[DVec3], held: &[bool], lat: &Lattice) -> f64 {
+    let Some(sub) = held_topology(topo, held) else {
         return 0.0;
-    }
-    let sub = Topology::build(x.len(), &tris).expect("a subset of a valid mesh");
+    };
     // Edges of held triangles with both nodes held; an edge of the full
     // mesh between two held nodes that belongs to no held triangle is not
     // counted (it deforms with the free sheet).

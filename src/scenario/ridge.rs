@@ -388,17 +388,9 @@ impl Ridge {
 /// sheet: the continuum terms of the held triangles (those with all three
 /// nodes held) as a sheet of their own.
 fn held_split_continuum(s: &crate::sim::Simulation, held: &[bool], lat: &Lattice) -> (f64, f64) {
-    let tris: Vec<[u32; 3]> = s
-        .topo
-        .triangles
-        .iter()
-        .copied()
-        .filter(|t| t.iter().all(|&i| held[i as usize]))
-        .collect();
-    if tris.is_empty() {
+    let Some(sub) = super::held_topology(&s.topo, held) else {
         return (0.0, 0.0);
-    }
-    let sub = Topology::build(s.x.len(), &tris).expect("a subset of a valid mesh");
+    };
     let c = super::ContinuumSheet::new(&sub, &s.x0, lat);
     c.terms.iter().fold((0.0, 0.0), |(st, be), t| match t.kind() {
         crate::forces::EnergyKind::Stretching => (st + t.energy(&s.x), be),
