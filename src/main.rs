@@ -461,6 +461,7 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
                 imperfection,
                 mesh: Some(mesh),
                 thickness: Some(thickness),
+                progress: true,
                 ..sc::shells::ShellOptions::can()
             },
             out.as_deref(),
@@ -486,6 +487,7 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
                 tolerance: a.tolerance,
                 max_evals: a.max_evals,
                 ends: a.ends,
+                progress: true,
                 ..d
             };
             sc::shells::command(&o, a.out.as_deref(), a.overwrite)

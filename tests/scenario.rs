@@ -978,3 +978,29 @@ fn an_imported_uv_sphere_between_plates_is_resolved_with_the_time_step_of_its_po
     }
     let _ = std::fs::remove_dir_all(d);
 }
+
+#[test]
+fn a_quasi_static_box_from_the_command_line_logs_each_relaxed_step() {
+    // stderr is a pipe here: a line per step (the progress bar only on a
+    // terminal), ending at the strain asked for.
+    let o = bin()
+        .args([
+            "scenario",
+            "box",
+            "--size",
+            "12",
+            "--loading",
+            "quasistatic",
+            "--samples",
+            "3",
+            "--strain",
+            "0.01",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("box quasi-static step")).collect();
+    assert_eq!(lines.len(), 3, "{err}");
+    assert!(lines[2].contains("step 3/3: ε = 0.01000"), "{err}");
+}

@@ -68,6 +68,11 @@ pub struct ShellOptions {
     pub tolerance: f64,
     /// Quasi-static loading: largest number of force evaluations per step.
     pub max_evals: usize,
+    /// Quasi-static loading: a line per relaxed step on stderr when no
+    /// progress bar is shown (a log file, a pipe), so that a long run can
+    /// be followed (the command line sets it; off in the library).
+    #[serde(skip)]
+    pub progress: bool,
     /// Cans: how the wall's ends are loaded. "lids" (the closed can between
     /// frictionless plates), "clamped" (an open cylinder whose two end
     /// rings at each end are held: radial and circumferential displacement
@@ -100,6 +105,7 @@ impl ShellOptions {
             loading: "dynamic".into(),
             tolerance: 1e-3,
             max_evals: 200_000,
+            progress: false,
             ends: "lids".into(),
             elasticity: "lattice".into(),
         }
@@ -506,6 +512,17 @@ pub fn run(
             }
             (evals, residual, converged) = (r.iterations, r.max_force / f_unit, r.converged);
             evals_total += r.iterations as u64;
+            if o.progress && bar.is_none() {
+                sim.sync();
+                let loads = super::tools(&sim).loads();
+                let force = 0.5 * (loads[0].force.z - loads[1].force.z) / yh2;
+                eprintln!(
+                    "{} quasi-static step {step}/{total_steps}: ε = {:.5}, F/(Y h²) = {force:.4}, {evals} force evaluations, residual {residual:.2e} K/a{}",
+                    o.kind,
+                    travel * step as f64 / total_steps as f64 / height,
+                    if converged { "" } else { " (not converged)" }
+                );
+            }
         } else {
             sim.step()
                 .map_err(|e| ScenarioError::Failed(format!("{} compression: {e}", o.kind)))?;
