@@ -281,7 +281,7 @@ fn largest_components(sim: &Simulation) -> (f64, f64) {
 /// chunks (the same bits for any thread count).
 pub(crate) fn power_and_norms(sim: &Simulation, scratch: &mut [[f64; 3]]) -> [f64; 3] {
     let (m, v, f) = (sim.mass, &sim.v, &sim.f);
-    let w = sim.mass_weights();
+    let w = sim.mass_weights.as_deref();
     let rot = sim.beam.as_ref().map(|b| (b.inertia, &b.w, &b.m));
     par::chunked_reduce(
         v.len(),

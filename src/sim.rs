@@ -647,11 +647,6 @@ impl Simulation {
         self.mass / self.mass_weights.as_ref().map_or(1.0, |w| w[i])
     }
 
-    /// The lumped-mass weights m̄/m_i (None: uniform masses).
-    pub fn mass_weights(&self) -> Option<&[f64]> {
-        self.mass_weights.as_deref()
-    }
-
     /// Zero and recompute all forces at the current positions (a beam
     /// sheet's plastic state is not changed).
     pub fn compute_forces(&mut self) {

@@ -711,11 +711,7 @@ pub fn run_observed(
         Some(c) => c.stable_time_step(&lat, 10.0 * k),
         None => 0.5 * lat.stable_time_step(10.0 * k),
     };
-    let mut sim = super::simulation(topo, x0, x, &lat, tools, contact, dt, 0.0);
-    if let Some(c) = continuum {
-        sim.elastic = c.terms;
-        sim.compute_forces();
-    }
+    let mut sim = super::simulation(topo, x0, x, &lat, tools, contact, dt, 0.0, continuum.map(|c| c.terms));
     let f_unit = lat.hinge_constant / a;
     let kappa = lat.bending_modulus;
     let mut out = Vec::new();

@@ -148,10 +148,23 @@ pub struct ContinuumSheet {
 }
 
 impl ContinuumSheet {
+    /// The lattice's moduli as the continuum's: (Y h, ν, κ).
+    fn moduli(lat: &Lattice) -> (f64, f64, f64) {
+        (
+            2.0 * lat.spring_constant / 3f64.sqrt(),
+            1.0 / 3.0,
+            3f64.sqrt() / 2.0 * lat.hinge_constant,
+        )
+    }
+
+    /// The terms alone (no time-step bound), e.g. for energies.
+    pub fn terms_only(topo: &Topology, x0: &[DVec3], lat: &Lattice) -> Vec<Box<dyn ForceTerm>> {
+        let (yh, nu, kappa) = Self::moduli(lat);
+        crate::forces::continuum_terms(topo, x0, yh, nu, kappa, lat.hinge_constant)
+    }
+
     pub fn new(topo: &Topology, x0: &[DVec3], lat: &Lattice) -> Self {
-        let nu = 1.0 / 3.0;
-        let kappa = 3f64.sqrt() / 2.0 * lat.hinge_constant;
-        let yh = 2.0 * lat.spring_constant / 3f64.sqrt();
+        let (yh, nu, kappa) = Self::moduli(lat);
         let membrane = crate::forces::membrane::Membrane::new(topo, x0, yh, nu);
         let plate = crate::forces::plate::PlateBending::new(topo, x0, kappa, nu);
         let kh = lat.hinge_constant.max(plate.max_hinge_constant());
@@ -169,7 +182,9 @@ impl ContinuumSheet {
 }
 
 /// A simulation of a Seung sheet (rest shape `x0`, start `x`) acted on by
-/// `tools`, with an optional contact model and the time step `dt`.
+/// `tools`, with an optional contact model and the time step `dt`; its
+/// elastic terms are `elastic` (e.g. [`ContinuumSheet::terms`]) or, for
+/// None, the lattice's ([`elastic_terms`]).
 #[allow(clippy::too_many_arguments)]
 pub fn simulation(
     topo: Topology,
@@ -180,8 +195,9 @@ pub fn simulation(
     contact: Option<Box<dyn crate::contact::ContactModel>>,
     dt: f64,
     damping: f64,
+    elastic: Option<Vec<Box<dyn ForceTerm>>>,
 ) -> Simulation {
-    let elastic = elastic_terms(&topo, &x0, lat);
+    let elastic = elastic.unwrap_or_else(|| elastic_terms(&topo, &x0, lat));
     Simulation::new(
         topo,
         x0,
@@ -489,7 +505,7 @@ mod tests {
         crate::lattice::perturb_heights(&mut x, 0.01, 3);
         let tools = Tools::new(vec![], vec![], 0.05, x.len());
         let dt = 0.5 * lat.stable_time_step(0.0);
-        let mut sim = simulation(topo, m.reference.clone(), x, &lat, tools, None, dt, 0.0);
+        let mut sim = simulation(topo, m.reference.clone(), x, &lat, tools, None, dt, 0.0, None);
         let e0 = sim.energies.potential();
         let tol = 1e-6 * lat.hinge_constant / lat.lattice_constant;
         let r = relax(&mut sim, tol, 100_000);
@@ -543,7 +559,7 @@ mod tests {
             let mut x = x0.clone();
             crate::lattice::perturb_heights(&mut x, 1e-3, 5);
             let dt = 0.5 * lat.stable_time_step(10.0 * k);
-            let mut sim = simulation(topo, x0.clone(), x, &lat, tools, None, dt, 0.0);
+            let mut sim = simulation(topo, x0.clone(), x, &lat, tools, None, dt, 0.0, None);
             tools_mut(&mut sim).set_time(0.1);
             sim.time = 0.1;
             sim

@@ -236,13 +236,10 @@ pub fn build(ratio: f64, o: &RidgeOptions, ramp_time: Option<f64>) -> Ridge {
     } else if o.elasticity == "continuum" {
         let c = super::ContinuumSheet::new(&topo, &x0, &lat);
         let dt = c.stable_time_step(&lat, k_clamp);
-        let mut sim = super::simulation(topo, x0, x, &lat, tools, None, dt, 0.0);
-        sim.elastic = c.terms;
-        sim.compute_forces();
-        sim
+        super::simulation(topo, x0, x, &lat, tools, None, dt, 0.0, Some(c.terms))
     } else {
         let dt = 0.5 * lat.stable_time_step(k_clamp);
-        super::simulation(topo, x0, x, &lat, tools, None, dt, 0.0)
+        super::simulation(topo, x0, x, &lat, tools, None, dt, 0.0, None)
     };
     Ridge {
         sim,
@@ -391,11 +388,12 @@ fn held_split_continuum(s: &crate::sim::Simulation, held: &[bool], lat: &Lattice
     let Some(sub) = super::held_topology(&s.topo, held) else {
         return (0.0, 0.0);
     };
-    let c = super::ContinuumSheet::new(&sub, &s.x0, lat);
-    c.terms.iter().fold((0.0, 0.0), |(st, be), t| match t.kind() {
-        crate::forces::EnergyKind::Stretching => (st + t.energy(&s.x), be),
-        _ => (st, be + t.energy(&s.x)),
-    })
+    super::ContinuumSheet::terms_only(&sub, &s.x0, lat)
+        .iter()
+        .fold((0.0, 0.0), |(st, be), t| match t.kind() {
+            crate::forces::EnergyKind::Stretching => (st + t.energy(&s.x), be),
+            _ => (st, be + t.energy(&s.x)),
+        })
 }
 
 /// (stretching, bending) energy of the clamped elements.

@@ -457,11 +457,7 @@ pub fn run(
     let (upper, lower) = (band(1.0), band(-1.0));
     let mean_z = |x: &[DVec3], s: &[usize]| s.iter().map(|&i| x[i].z).sum::<f64>() / s.len() as f64;
     let gauge0 = mean_z(&x0, &upper) - mean_z(&x0, &lower);
-    let mut sim = super::simulation(topo, x0, x, &lat, tools, contact, dt, gamma);
-    if let Some(c) = continuum {
-        sim.elastic = c.terms;
-        sim.compute_forces();
-    }
+    let mut sim = super::simulation(topo, x0, x, &lat, tools, contact, dt, gamma, continuum.map(|c| c.terms));
     let f_unit = lat.hinge_constant / a;
     let quasi_static = o.loading == "quasistatic";
     let total_steps = if quasi_static {
