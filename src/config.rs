@@ -888,6 +888,9 @@ impl Config {
         };
         let mut sheet_mesh = None;
         let mut mesh_out = None;
+        // A generated lattice with lumped masses: its nodes and topology,
+        // for the per-node time-step bound.
+        let mut lattice_sheet: Option<(Vec<glam::DVec3>, crate::topology::Topology)> = None;
         let (shape, a, width, nodes, ntri, nedges, nhinges, area, enclosing_r, exact_count) = if let Some(mp) = &s.mesh
         {
             if let Some(k) = lattice_keys(s).first() {
@@ -1089,14 +1092,19 @@ impl Config {
                 let topo = crate::topology::Topology::build(mesh.node_count(), &mesh.triangles)
                     .map_err(|e| invalid("sheet", "", e.to_string()))?;
                 let r = mesh.reference.iter().map(|p| p.length()).fold(0.0, f64::max);
-                (
+                // Lumped masses: the time step is bounded node by node.
+                let counts = (
                     mesh.node_count(),
                     mesh.triangles.len(),
                     topo.edges.len(),
                     topo.hinges.len(),
                     mesh.area(),
                     r,
-                )
+                );
+                if lumped {
+                    lattice_sheet = Some((mesh.reference, topo));
+                }
+                counts
             } else {
                 warnings.push(format!(
                     "{est_nodes:.3e} nodes: node, edge and triangle counts are estimates"
@@ -1246,9 +1254,18 @@ impl Config {
         // time step.
         let min_mass = match &mesh_out {
             Some(m) if lumped => rho * h * m.min_node_area,
-            // A generated lattice: a corner node may carry a single
-            // triangle, a third of √3/4 a² (a sixth of an interior node's).
-            None if lumped => rho * h * 3f64.sqrt() / 12.0 * a * a,
+            // A generated lattice: its lightest node; beyond 4·10⁶ nodes
+            // (not generated here) a corner node of a single triangle, a
+            // third of √3/4 a² (a sixth of an interior node's).
+            None if lumped => match &lattice_sheet {
+                Some((x0, topo)) => {
+                    rho * h
+                        * crate::setup::node_areas(x0, &topo.triangles)
+                            .into_iter()
+                            .fold(f64::INFINITY, f64::min)
+                }
+                None => rho * h * 3f64.sqrt() / 12.0 * a * a,
+            },
             _ => mass,
         };
         // Contacts.
@@ -1508,6 +1525,39 @@ impl Config {
             let wb = 2.0 / term.stable_time_step();
             let kappa_b = sec.lattice_bending_modulus(a, y, poisson);
             ((wb * wb + (kc_node + kw) / mass).sqrt(), term.inertia, kappa_b)
+        } else if lumped {
+            // Lumped masses: the bound node by node
+            // (`setup::node_frequency_bound`), on the mesh or the generated
+            // lattice; beyond 4·10⁶ nodes (not generated here) a lattice's
+            // worst node, a corner of one triangle (d = 2, m/6).
+            let bound = |topo: &crate::topology::Topology, x0: &[glam::DVec3]| {
+                let masses: Vec<f64> = crate::setup::node_areas(x0, &topo.triangles)
+                    .iter()
+                    .map(|&area| rho * h * area)
+                    .collect();
+                let degree = |i: usize| (topo.nbr_start[i + 1] - topo.nbr_start[i]) as f64;
+                let (stretch, hinge): (Vec<f64>, Vec<f64>) = if continuum {
+                    let membrane = crate::forces::membrane::Membrane::new(topo, x0, 2.0 * k / 3f64.sqrt(), poisson);
+                    let plate = crate::forces::plate::PlateBending::new(topo, x0, kappa, poisson);
+                    let kh_plate = plate.node_hinge_constants(topo.nodes);
+                    (
+                        membrane.node_stiffness(topo.nodes),
+                        kh_plate.iter().map(|&p| kh.max(p)).collect(),
+                    )
+                } else {
+                    ((0..topo.nodes).map(|i| k * degree(i)).collect(), vec![kh; topo.nodes])
+                };
+                crate::setup::node_frequency_bound(topo, x0, &masses, &stretch, &hinge, kc_node + kw)
+            };
+            let w2 = match (&sheet_mesh, &lattice_sheet) {
+                (Some(sm), _) => bound(
+                    &crate::topology::Topology::build(sm.x0.len(), &sm.triangles).expect("checked"),
+                    &sm.x0,
+                ),
+                (None, Some((x0, topo))) => bound(topo, x0),
+                (None, None) => (2.0 * (6.0 * k + 64.0 * kh / (a * a)) + 6.0 * (kc_node + kw)) / mass,
+            };
+            (w2.sqrt(), 0.0, kappa)
         } else if let Some(m) = &mesh_out {
             let deg = m.max_degree.max(6) as f64 / 6.0;
             // Springs: 6k per six neighbours; the continuum membrane: its

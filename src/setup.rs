@@ -84,6 +84,54 @@ pub fn node_areas(x0: &[DVec3], triangles: &[[u32; 3]]) -> Vec<f64> {
     out
 }
 
+/// The time-step bound on ω² (1/s²) of a sheet whose nodes carry their own
+/// masses: max over nodes of S_i / m_i, where node i's stiffness is
+/// S_i = s_i + 64 K_i (d_i/6) / ℓ_i² + `extra`:
+/// - s_i: its in-plane share (`stretch[i]`: k d_i for the lattice's
+///   springs, the membrane's row sum for the continuum elements);
+/// - K_i: the largest hinge constant of the hinges it belongs to
+///   (`hinge[i]`), d_i its number of edges, ℓ_i the shortest edge of its
+///   triangles;
+/// - `extra`: the contacts' and walls' stiffness per node.
+///
+/// On the equilateral lattice an interior node gives the uniform bound
+/// (6k + 64K/a²)/m, the lattice's largest in-plane eigenvalue 6k and its
+/// hinge bound. A node of a third of the mean area on the boundary, with
+/// fewer edges, sets the step only in so far as it is lighter than its
+/// edges are few: the lightest node over the stiffest (the bound with one
+/// mass for all) is up to √(6/2) times shorter (a lattice corner of one
+/// triangle: d = 2, m/6). Checked against the largest eigenvalue of the
+/// mass-weighted Hessian, by power iteration, in `tests/mesh_sheet.rs`.
+pub fn node_frequency_bound(
+    topo: &Topology,
+    x0: &[DVec3],
+    masses: &[f64],
+    stretch: &[f64],
+    hinge: &[f64],
+    extra: f64,
+) -> f64 {
+    let n = topo.nodes;
+    let mut shortest = vec![f64::INFINITY; n];
+    for t in &topo.triangles {
+        let p = t.map(|v| x0[v as usize]);
+        let l = (p[1] - p[0])
+            .length()
+            .min((p[2] - p[1]).length())
+            .min((p[0] - p[2]).length());
+        for &v in t {
+            shortest[v as usize] = shortest[v as usize].min(l);
+        }
+    }
+    (0..n)
+        .filter(|&i| shortest[i].is_finite())
+        .map(|i| {
+            let d = (topo.nbr_start[i + 1] - topo.nbr_start[i]) as f64;
+            let s = stretch[i] + 64.0 * hinge[i] * (d / 6.0) / (shortest[i] * shortest[i]) + extra;
+            s / masses[i]
+        })
+        .fold(0.0, f64::max)
+}
+
 pub fn build(cfg: &Config, d: &Derived) -> Simulation {
     let (x0, triangles) = sheet(cfg, d);
     let topo = Topology::build(x0.len(), &triangles).expect("validated mesh");
@@ -263,21 +311,25 @@ mod tests {
     #[test]
     fn lumped_masses_sum_to_the_sheets_mass_and_are_refused_for_beams() {
         // A lattice with lumped masses: boundary nodes lighter, the sum the
-        // sheet's ρ h A, the mean the uniform mass, and the time step set
-        // by the lightest possible node (a sixth of the interior's).
+        // sheet's ρ h A, the mean the uniform mass, the lightest node
+        // reported, and the time step bounded node by node: shorter than
+        // the uniform one, longer than the uniform bound over the lightest
+        // node (√(m_min/m) of it).
         let text = DEFAULT_CONFIG.replacen("seed = 1 ", "masses = \"lumped\"\nseed = 1 ", 1);
         let cfg = Config::from_toml(&text).unwrap();
         let d = cfg.derive().unwrap();
         let uniform = Config::from_toml(DEFAULT_CONFIG).unwrap().derive().unwrap();
         assert!(d.lumped_masses && !uniform.lumped_masses);
-        assert!(
-            (d.min_node_mass / d.node_mass - 1.0 / 6.0).abs() < 0.02,
-            "{} {}",
-            d.min_node_mass,
-            d.node_mass
-        );
-        assert!(d.time_step < 0.5 * uniform.time_step && d.time_step > 0.35 * uniform.time_step);
         let sim = build(&cfg, &d);
+        let lightest = (0..sim.nodes()).map(|i| sim.node_mass(i)).fold(f64::INFINITY, f64::min);
+        assert!(
+            (d.min_node_mass / lightest - 1.0).abs() < 1e-12,
+            "{} {lightest}",
+            d.min_node_mass
+        );
+        // Measured 0.576 (the one-mass bound: 0.41, √(1/6)).
+        let ratio = d.time_step / uniform.time_step;
+        assert!(ratio < 0.9 && ratio > 1.2 * (lightest / d.node_mass).sqrt(), "{ratio}");
         let total: f64 = (0..sim.nodes()).map(|i| sim.node_mass(i)).sum();
         assert!((total / (d.node_mass * sim.nodes() as f64) - 1.0).abs() < 1e-12);
         let (lo, hi) = (0..sim.nodes())

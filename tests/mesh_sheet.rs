@@ -743,3 +743,114 @@ fn crumple_mesh_disc_writes_a_lattice_free_disc_that_crumples_with_the_continuum
     assert_completed_to_phi_0_2(&summary);
     let _ = std::fs::remove_dir_all(d);
 }
+
+/// The largest eigenvalue (1/s²) of M⁻¹H at the rest state of a free,
+/// contact-free sheet: power iteration on M^-½ H M^-½, with H u from
+/// central differences of the forces; returns the Rayleigh quotient
+/// (a lower bound that converges to the eigenvalue).
+fn largest_frequency_squared(sim: &mut crumple::sim::Simulation, iterations: usize) -> f64 {
+    let n = sim.nodes();
+    let root_inv: Vec<f64> = (0..n).map(|i| 1.0 / sim.node_mass(i).sqrt()).collect();
+    let scale = sim.x0.iter().map(|p| p.length()).fold(0.0, f64::max) * 1e-7;
+    let x0 = sim.x0.clone();
+    // A start with every kind of motion in it.
+    let mut v: Vec<DVec3> = (0..n)
+        .map(|i| {
+            let t = i as f64;
+            DVec3::new((1.3 * t).sin(), (2.1 * t).cos(), (0.7 * t).sin() + 0.3)
+        })
+        .collect();
+    let mut lambda = 0.0;
+    for _ in 0..iterations {
+        let norm = v.iter().map(|w| w.length_squared()).sum::<f64>().sqrt();
+        v.iter_mut().for_each(|w| *w /= norm);
+        // u = M^-½ v, moved by at most `scale`.
+        let u: Vec<DVec3> = (0..n).map(|i| v[i] * root_inv[i]).collect();
+        let eps = scale / u.iter().map(|w| w.length()).fold(0.0, f64::max);
+        let mut force = |sign: f64| {
+            for i in 0..n {
+                sim.x[i] = x0[i] + u[i] * (sign * eps);
+            }
+            sim.compute_forces();
+            sim.f.clone()
+        };
+        let (fp, fm) = (force(1.0), force(-1.0));
+        let hv: Vec<DVec3> = (0..n).map(|i| -(fp[i] - fm[i]) / (2.0 * eps) * root_inv[i]).collect();
+        lambda = hv.iter().zip(&v).map(|(a, b)| a.dot(*b)).sum::<f64>();
+        v = hv;
+    }
+    sim.x.copy_from_slice(&x0);
+    lambda
+}
+
+#[test]
+fn the_time_step_bound_of_lumped_masses_covers_the_sheet_s_fastest_mode_node_by_node() {
+    // The per-node bound max S_i/m_i (`setup::node_frequency_bound`)
+    // against the largest eigenvalue of the mass-weighted rest Hessian, on
+    // a lattice disc and on the spiral disc (springs and hinges, and the
+    // continuum elements). It must lie above it (a stable step) and within
+    // a factor of it (not the one-mass bound over the lightest node).
+    let d = tmp("lumped-step");
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(
+        d.join("spiral.obj"),
+        write_obj(&crumple::mesh::disc::spiral_disc(10.0 * A, A).unwrap()),
+    )
+    .unwrap();
+    let head = format!(
+        "[material]\nyoungs_modulus = 1.0e9\nthickness = {H:e}\ndensity = 1000.0\n\
+         [contacts]\nkind = \"none\"\n[confinement]\nkind = \"none\"\n[run]\nmax_steps = 10\n"
+    );
+    let lattice = format!(
+        "[sheet]\nshape = \"disk\"\ndiameter = {:e}\nlattice_constant = {A:e}\nperturbation = 0.0\n",
+        20.0 * A
+    );
+    let spiral = "[sheet]\nmesh = \"spiral.obj\"\nperturbation = 0.0\n";
+    let cases = [
+        ("lattice, uniform", lattice.clone()),
+        ("lattice, lumped", format!("{lattice}masses = \"lumped\"\n")),
+        ("spiral, springs and hinges", spiral.to_string()),
+        ("spiral, continuum", format!("{spiral}elasticity = \"continuum\"\n")),
+    ];
+    let mut uniform_bound = 0.0;
+    for (name, sheet) in cases {
+        let mut cfg = Config::from_toml(&format!("{head}{sheet}")).unwrap();
+        cfg.base_dir = Some(d.clone());
+        let der = cfg.derive().unwrap();
+        let mut sim = crumple::setup::build(&cfg, &der);
+        let bound = (2.0 / der.stable_time_step).powi(2);
+        let exact = largest_frequency_squared(&mut sim, 3000);
+        // The one-mass bound over the lightest node (before session 19).
+        let lightest = (0..sim.nodes()).map(|i| sim.node_mass(i)).fold(f64::INFINITY, f64::min);
+        let mean = (0..sim.nodes()).map(|i| sim.node_mass(i)).sum::<f64>() / sim.nodes() as f64;
+        println!(
+            "{name}: stable step {:.4e} s, bound / largest eigenvalue = {:.3}, mean / lightest mass = {:.2}",
+            der.stable_time_step,
+            bound / exact,
+            mean / lightest
+        );
+        assert!(
+            bound >= exact,
+            "{name}: ω² bound {bound:e} below the fastest mode {exact:e}"
+        );
+        if name == "lattice, uniform" {
+            uniform_bound = bound;
+            assert!(bound / exact < 1.7, "{name}: {bound:e} vs {exact:e}");
+        } else if name == "lattice, lumped" {
+            // A corner of one triangle (m/6, two edges): 2× the uniform
+            // lattice's ω², where the lightest mass alone gave 6×.
+            assert!(
+                bound / uniform_bound < 2.0 + 1e-9,
+                "{bound:e} vs uniform {uniform_bound:e}"
+            );
+            assert!(bound / exact < 1.7, "{name}: {bound:e} vs {exact:e}");
+        } else if name == "spiral, springs and hinges" {
+            assert!(bound / exact < 3.0, "{name}: {bound:e} vs {exact:e}");
+        } else {
+            // The membrane's bound is its Gershgorin row sum (the springs'
+            // 6k is the lattice's exact maximum): looser.
+            assert!(bound / exact < 6.0, "{name}: {bound:e} vs {exact:e}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(d);
+}

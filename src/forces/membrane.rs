@@ -141,6 +141,13 @@ impl Membrane {
     /// nodes j, of the Frobenius norm of the element's 2×2 in-plane
     /// stiffness block (i, j) (frame-independent), maximised over nodes.
     pub fn max_node_stiffness(&self, nodes: usize) -> f64 {
+        self.node_stiffness(nodes).into_iter().fold(0.0, f64::max)
+    }
+
+    /// Each node's block row sum of the membrane's rest stiffness (N/m):
+    /// the Gershgorin bound of its share, [`Self::max_node_stiffness`] per
+    /// node (for a time step with per-node masses).
+    pub fn node_stiffness(&self, nodes: usize) -> Vec<f64> {
         let (l, m) = (self.lambda, self.mu);
         // Plane-stress C in Voigt form (engineering shear).
         let c = [[l + 2.0 * m, l, 0.0], [l, l + 2.0 * m, 0.0], [0.0, 0.0, m]];
@@ -180,7 +187,7 @@ impl Membrane {
                 rows[node as usize] += sum;
             }
         }
-        rows.into_iter().fold(0.0, f64::max)
+        rows
     }
 }
 

@@ -228,20 +228,34 @@ impl PlateBending {
     /// to it (a Gershgorin bound of its stiffness in ψ, coupling
     /// included). The time step uses it in place of the lattice's K.
     pub fn max_hinge_constant(&self) -> f64 {
-        self.hinge_tris
-            .iter()
-            .map(|pairs| {
-                pairs
-                    .iter()
-                    .filter(|(t, _)| *t != NONE)
-                    .map(|&(t, i)| {
-                        let [h11, h12, h13, h22, h23, h33] = self.h[t as usize];
-                        let rows = [[h11, h12, h13], [h12, h22, h23], [h13, h23, h33]];
-                        rows[i as usize].iter().map(|v| v.abs()).sum::<f64>()
-                    })
-                    .sum::<f64>()
-            })
-            .fold(0.0, f64::max)
+        self.hinge_constants().fold(0.0, f64::max)
+    }
+
+    /// Per node, the largest effective hinge constant of the hinges whose
+    /// four-node stencil holds it ([`Self::max_hinge_constant`] per node,
+    /// for a time step with per-node masses).
+    pub fn node_hinge_constants(&self, nodes: usize) -> Vec<f64> {
+        let mut out = vec![0.0f64; nodes];
+        for (h, k) in self.hinges.iter().zip(self.hinge_constants()) {
+            for &n in h {
+                out[n as usize] = out[n as usize].max(k);
+            }
+        }
+        out
+    }
+
+    fn hinge_constants(&self) -> impl Iterator<Item = f64> + '_ {
+        self.hinge_tris.iter().map(|pairs| {
+            pairs
+                .iter()
+                .filter(|(t, _)| *t != NONE)
+                .map(|&(t, i)| {
+                    let [h11, h12, h13, h22, h23, h33] = self.h[t as usize];
+                    let rows = [[h11, h12, h13], [h12, h22, h23], [h13, h23, h33]];
+                    rows[i as usize].iter().map(|v| v.abs()).sum::<f64>()
+                })
+                .sum::<f64>()
+        })
     }
 
     /// Number of triangles with a curvature tensor.
