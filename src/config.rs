@@ -5,6 +5,7 @@
 //! and what is allowed, before anything is created on disk.
 
 use crate::lattice::Shape;
+use crate::setup::hinge_stiffness_bound;
 use serde::{Deserialize, Serialize};
 
 /// The embedded default run (`crumple run` with no file).
@@ -1555,7 +1556,7 @@ impl Config {
                     &sm.x0,
                 ),
                 (None, Some((x0, topo))) => bound(topo, x0),
-                (None, None) => (2.0 * (6.0 * k + 64.0 * kh / (a * a)) + 6.0 * (kc_node + kw)) / mass,
+                (None, None) => (2.0 * (6.0 * k + hinge_stiffness_bound(kh, 1.0, a)) + 6.0 * (kc_node + kw)) / mass,
             };
             (w2.sqrt(), 0.0, kappa)
         } else if let Some(m) = &mesh_out {
@@ -1578,13 +1579,13 @@ impl Config {
                 _ => (6.0 * k * deg, kh),
             };
             (
-                ((stretch + 64.0 * kh_eff * deg / (m.min_edge * m.min_edge) + kc_node + kw) / min_mass).sqrt(),
+                ((stretch + hinge_stiffness_bound(kh_eff, deg, m.min_edge) + kc_node + kw) / min_mass).sqrt(),
                 0.0,
                 kappa,
             )
         } else {
             (
-                ((6.0 * k + 64.0 * kh / (a * a) + kc_node + kw) / min_mass).sqrt(),
+                ((6.0 * k + hinge_stiffness_bound(kh, 1.0, a) + kc_node + kw) / min_mass).sqrt(),
                 0.0,
                 kappa,
             )

@@ -84,6 +84,15 @@ pub fn node_areas(x0: &[DVec3], triangles: &[[u32; 3]]) -> Vec<f64> {
     out
 }
 
+/// The hinges' share of a node's stiffness bound (N/m), 64 K (d/6)/ℓ²:
+/// hinge constant K, `degree_share` d/6 (the node's edges over the
+/// lattice's six), shortest edge ℓ. On the equilateral lattice (d/6 = 1,
+/// ℓ = a) it bounds the alternating out-of-plane mode; every time-step
+/// bound of the Seung hinges uses it.
+pub fn hinge_stiffness_bound(kh: f64, degree_share: f64, shortest: f64) -> f64 {
+    64.0 * kh * degree_share / (shortest * shortest)
+}
+
 /// The time-step bound on ω² (1/s²) of a sheet whose nodes carry their own
 /// masses: max over nodes of S_i / m_i, where node i's stiffness is
 /// S_i = s_i + 64 K_i (d_i/6) / ℓ_i² + `extra`:
@@ -126,7 +135,7 @@ pub fn node_frequency_bound(
         .filter(|&i| shortest[i].is_finite())
         .map(|i| {
             let d = (topo.nbr_start[i + 1] - topo.nbr_start[i]) as f64;
-            let s = stretch[i] + 64.0 * hinge[i] * (d / 6.0) / (shortest[i] * shortest[i]) + extra;
+            let s = stretch[i] + hinge_stiffness_bound(hinge[i], d / 6.0, shortest[i]) + extra;
             s / masses[i]
         })
         .fold(0.0, f64::max)

@@ -105,7 +105,7 @@ impl Lattice {
     /// tools, clamps and contacts (the bound of [`crate::config`]).
     pub fn stable_time_step(&self, extra: f64) -> f64 {
         let (k, kh, a) = (self.spring_constant, self.hinge_constant, self.lattice_constant);
-        2.0 / ((6.0 * k + 64.0 * kh / (a * a) + extra) / self.node_mass).sqrt()
+        2.0 / ((6.0 * k + crate::setup::hinge_stiffness_bound(kh, 1.0, a) + extra) / self.node_mass).sqrt()
     }
 
     /// Sound speed √(Y/ρ) (m/s).
@@ -169,7 +169,7 @@ impl ContinuumSheet {
         let plate = crate::forces::plate::PlateBending::new(topo, x0, kappa, nu);
         let kh = lat.hinge_constant.max(plate.max_hinge_constant());
         let (deg, shortest) = degree_and_shortest_edge(topo, x0);
-        let stiffness = membrane.max_node_stiffness(x0.len()) + 64.0 * kh * deg / (shortest * shortest);
+        let stiffness = membrane.max_node_stiffness(x0.len()) + crate::setup::hinge_stiffness_bound(kh, deg, shortest);
         let terms = crate::forces::continuum_terms_of(topo, x0, membrane, plate, lat.hinge_constant);
         ContinuumSheet { terms, stiffness }
     }

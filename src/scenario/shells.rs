@@ -435,7 +435,8 @@ pub fn run(
     } else if o.kind == "mesh" {
         let (deg, shortest) = super::degree_and_shortest_edge(&topo, &x0);
         let (k, kh) = (lat.spring_constant, lat.hinge_constant);
-        let w2 = ((6.0 * k + 64.0 * kh / (shortest * shortest)) * deg + k_hold + k_contact) / lat.node_mass;
+        let w2 = (6.0 * k * deg + crate::setup::hinge_stiffness_bound(kh, deg, shortest) + k_hold + k_contact)
+            / lat.node_mass;
         0.5 * 2.0 / w2.sqrt()
     } else {
         0.5 * lat.stable_time_step(k_hold + k_contact)
