@@ -334,6 +334,9 @@ struct ShellArgs {
     /// Replace the files of a non-empty output folder.
     #[arg(long)]
     overwrite: bool,
+    /// Quasi-static: continue the stopped run whose state the output folder holds.
+    #[arg(long)]
+    resume: bool,
 }
 
 #[derive(Subcommand)]
@@ -466,6 +469,7 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
             },
             out.as_deref(),
             overwrite,
+            false,
         ),
         ScenarioCmd::Can { args: a } | ScenarioCmd::Box { args: a } => {
             let d = if is_can {
@@ -490,7 +494,7 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
                 progress: true,
                 ..d
             };
-            sc::shells::command(&o, a.out.as_deref(), a.overwrite)
+            sc::shells::command(&o, a.out.as_deref(), a.overwrite, a.resume)
         }
 
         ScenarioCmd::Ridge { opts, out, overwrite } => sc::ridge::command(&opts, out.as_deref(), overwrite),

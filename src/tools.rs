@@ -265,6 +265,18 @@ impl Tools {
             .collect()
     }
 
+    /// The work books between evaluations: the time since the last
+    /// booking, the power then and the work not yet taken (for a
+    /// quasi-static run that continues from a saved state).
+    pub fn books(&self) -> [f64; 3] {
+        [self.since, self.prev_power, self.work]
+    }
+
+    /// Restore [`Tools::books`].
+    pub fn set_books(&mut self, b: [f64; 3]) {
+        [self.since, self.prev_power, self.work] = b;
+    }
+
     /// Set the protocol time directly (quasi-static loading); the next
     /// evaluation books the trapezoidal work over the jump.
     pub fn set_time(&mut self, t: f64) {

@@ -1004,3 +1004,114 @@ fn a_quasi_static_box_from_the_command_line_logs_each_relaxed_step() {
     assert_eq!(lines.len(), 3, "{err}");
     assert!(lines[2].contains("step 3/3: ε = 0.01000"), "{err}");
 }
+
+#[test]
+fn a_killed_quasi_static_can_resumes_from_its_state_file_to_the_same_bits() {
+    // R/h = 25, H = R, a = 2h (2108 nodes), 12 quasi-static steps to
+    // ε = 0.04 (peak and collapse). Killed (SIGKILL) once step 8 has
+    // been logged (so step 7's state is kept), the folder holds only the
+    // state file (and perhaps its atomic write's temporary); `--resume`
+    // continues to every output file of the uninterrupted run, bit for
+    // bit (positions, samples, snapshots, the work books), and removes
+    // the state.
+    let d = tmp("scenario", "resume");
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let args = [
+        "--threads",
+        "1",
+        "scenario",
+        "can",
+        "--size",
+        "25",
+        "--aspect",
+        "1",
+        "--a-over-h",
+        "2",
+        "--strain",
+        "0.04",
+        "--loading",
+        "quasistatic",
+        "--samples",
+        "12",
+        "--tolerance",
+        "1e-4",
+    ];
+    let (full, cut) = (d.join("full"), d.join("cut"));
+    let r = bin().args(args).arg("-o").arg(&full).output().unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(
+        !full.join(shells::STATE_FILE).exists(),
+        "the state is removed at the end"
+    );
+    let log = d.join("cut.log");
+    let mut child = bin()
+        .args(args)
+        .arg("-o")
+        .arg(&cut)
+        .stderr(std::fs::File::create(&log).unwrap())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while !std::fs::read_to_string(&log).unwrap_or_default().contains("step 8/12") {
+        assert!(t0.elapsed().as_secs() < 120, "no step 8 logged");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let left: Vec<_> = std::fs::read_dir(&cut)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| !n.to_string_lossy().starts_with('.'))
+        .collect();
+    assert_eq!(
+        left,
+        vec![std::ffi::OsString::from(shells::STATE_FILE)],
+        "killed after step 8"
+    );
+    // Refused (exit 2, the state kept): the folder without --resume; other
+    // options; --resume where there is nothing to resume, or for a
+    // dynamic run.
+    let state = std::fs::read(cut.join(shells::STATE_FILE)).unwrap();
+    let refused: [(Vec<&str>, &std::path::Path, &str); 4] = [
+        (args.to_vec(), &cut, "--resume continues it"),
+        (
+            [&args[..args.len() - 1], &["1e-3", "--resume"]].concat(),
+            &cut,
+            "other options",
+        ),
+        ([&args[..], &["--resume"]].concat(), &full, "holds no state"),
+        (
+            ["--threads", "1", "scenario", "can", "--size", "25", "--resume"].to_vec(),
+            &cut,
+            "--loading quasistatic",
+        ),
+    ];
+    for (a, out, needle) in refused {
+        let r = bin().args(&a).arg("-o").arg(out).output().unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{a:?}: {err}");
+        assert!(err.contains(needle), "{a:?}: {err}");
+        assert_eq!(std::fs::read(cut.join(shells::STATE_FILE)).unwrap(), state);
+    }
+    let r = bin().args(args).arg("-o").arg(&cut).arg("--resume").output().unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    assert!(err.contains("step 12/12") && !err.contains("step 7/12"), "{err}");
+    assert!(!cut.join(shells::STATE_FILE).exists());
+    // Nothing else is left behind: the same files as the uninterrupted run.
+    assert_eq!(std::fs::read_dir(&cut).unwrap().count(), 11);
+    let mut names: Vec<_> = std::fs::read_dir(&full)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 11, "{names:?}");
+    for n in names {
+        assert!(
+            std::fs::read(full.join(&n)).unwrap() == std::fs::read(cut.join(&n)).unwrap(),
+            "{n:?} differs after the resume"
+        );
+    }
+    let _ = std::fs::remove_dir_all(d);
+}

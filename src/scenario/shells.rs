@@ -73,6 +73,14 @@ pub struct ShellOptions {
     /// be followed (the command line sets it; off in the library).
     #[serde(skip)]
     pub progress: bool,
+    /// Quasi-static loading: a file that holds the state after each
+    /// relaxed step (positions, the samples so far, the snapshots' positions),
+    /// written atomically. If it exists when the run starts, the run
+    /// continues from it (its options must be these); `crumple scenario
+    /// can|box|plates -o DIR` keeps it in DIR while it runs, `--resume`
+    /// continues. None: nothing kept.
+    #[serde(skip)]
+    pub state_file: Option<std::path::PathBuf>,
     /// Cans: how the wall's ends are loaded. "lids" (the closed can between
     /// frictionless plates), "clamped" (an open cylinder whose two end
     /// rings at each end are held: radial and circumferential displacement
@@ -106,6 +114,7 @@ impl ShellOptions {
             tolerance: 1e-3,
             max_evals: 200_000,
             progress: false,
+            state_file: None,
             ends: "lids".into(),
             elasticity: "lattice".into(),
         }
@@ -151,6 +160,174 @@ pub struct ShellSample {
     pub evals: usize,
     pub residual: f64,
     pub converged: bool,
+}
+
+/// The CSV columns of a sample (`sample_row`).
+const SAMPLE_COLUMNS: [&str; 16] = [
+    "strain",
+    "force_over_yh2",
+    "force_top_over_yh2",
+    "force_base_over_yh2",
+    "stretching_J",
+    "bending_J",
+    "contact_J",
+    "kinetic_J",
+    "work_J",
+    "dissipated_J",
+    "contacts",
+    "wall_strain",
+    "applied_load_over_yh2",
+    "evals",
+    "residual_k_over_a",
+    "converged",
+];
+
+/// A sample as its CSV row (and as it is kept in a quasi-static state file).
+fn sample_row(s: &ShellSample) -> [f64; 16] {
+    [
+        s.strain,
+        s.force,
+        s.top,
+        s.base,
+        s.stretching,
+        s.bending,
+        s.contact,
+        s.kinetic,
+        s.work,
+        s.dissipated,
+        s.contacts as f64,
+        s.wall_strain,
+        s.applied,
+        s.evals as f64,
+        s.residual,
+        f64::from(u8::from(s.converged)),
+    ]
+}
+
+fn sample_from_row(r: &[f64]) -> ShellSample {
+    ShellSample {
+        strain: r[0],
+        force: r[1],
+        top: r[2],
+        base: r[3],
+        stretching: r[4],
+        bending: r[5],
+        contact: r[6],
+        kinetic: r[7],
+        work: r[8],
+        dissipated: r[9],
+        contacts: r[10] as u64,
+        wall_strain: r[11],
+        applied: r[12],
+        evals: r[13] as usize,
+        residual: r[14],
+        converged: r[15] != 0.0,
+    }
+}
+
+/// What a quasi-static run keeps after each relaxed step (`state_file`).
+struct QuasiStaticState {
+    step: u64,
+    evals_total: u64,
+    /// The simulation's work and dissipation books.
+    work: f64,
+    dissipated: f64,
+    /// The plates' (or clamps') work books ([`crate::tools::Tools::books`]).
+    tool_books: [f64; 3],
+    x: Vec<DVec3>,
+    samples: Vec<ShellSample>,
+    /// The snapshots so far: strain and positions.
+    snapshots: Vec<(f64, Vec<DVec3>)>,
+}
+
+const STATE_MAGIC: &[u8; 8] = b"CRQSTAT1";
+
+impl QuasiStaticState {
+    /// Little-endian: magic, the options (JSON) with their length, the
+    /// counts, then every number as f64 bits (exact).
+    fn to_bytes(&self, options: &str) -> Vec<u8> {
+        let mut b = STATE_MAGIC.to_vec();
+        let u = |v: u64, b: &mut Vec<u8>| b.extend_from_slice(&v.to_le_bytes());
+        u(options.len() as u64, &mut b);
+        b.extend_from_slice(options.as_bytes());
+        for v in [
+            self.step,
+            self.evals_total,
+            self.x.len() as u64,
+            self.samples.len() as u64,
+            self.snapshots.len() as u64,
+        ] {
+            u(v, &mut b);
+        }
+        let mut f = |v: f64| b.extend_from_slice(&v.to_le_bytes());
+        f(self.work);
+        f(self.dissipated);
+        self.tool_books.iter().for_each(|&v| f(v));
+        self.x.iter().flat_map(|p| p.to_array()).for_each(&mut f);
+        self.samples.iter().flat_map(sample_row).for_each(&mut f);
+        for (strain, x) in &self.snapshots {
+            f(*strain);
+            x.iter().flat_map(|p| p.to_array()).for_each(&mut f);
+        }
+        b
+    }
+
+    /// The state, or why it cannot continue this run (`options`, `nodes`).
+    fn from_bytes(b: &[u8], options: &str, nodes: usize) -> Result<Self, String> {
+        let bad = || "not a quasi-static state file of crumple (or truncated)".to_string();
+        let mut at = 0usize;
+        let mut take = |n: usize| -> Result<&[u8], String> {
+            let s = b.get(at..at + n).ok_or_else(bad)?;
+            at += n;
+            Ok(s)
+        };
+        if take(8)? != STATE_MAGIC {
+            return Err(bad());
+        }
+        let u = |s: &[u8]| u64::from_le_bytes(s.try_into().unwrap());
+        let len = u(take(8)?) as usize;
+        let saved = std::str::from_utf8(take(len)?).map_err(|_| bad())?.to_string();
+        if saved != options {
+            return Err(format!(
+                "it was written by a run with other options ({saved}); this run's are {options}"
+            ));
+        }
+        let mut counts = [0u64; 5];
+        for c in counts.iter_mut() {
+            *c = u(take(8)?);
+        }
+        let [step, evals_total, n, ns, nsnap] = counts;
+        if n as usize != nodes {
+            return Err(format!("it holds {n} nodes, this shell has {nodes}"));
+        }
+        let mut f = || -> Result<f64, String> { Ok(f64::from_le_bytes(take(8)?.try_into().unwrap())) };
+        let points = |f: &mut dyn FnMut() -> Result<f64, String>| -> Result<Vec<DVec3>, String> {
+            (0..n).map(|_| Ok(DVec3::new(f()?, f()?, f()?))).collect()
+        };
+        let (work, dissipated) = (f()?, f()?);
+        let tool_books = [f()?, f()?, f()?];
+        let x = points(&mut f)?;
+        let mut samples = Vec::with_capacity(ns as usize);
+        for _ in 0..ns {
+            let r = (0..16).map(|_| f()).collect::<Result<Vec<f64>, String>>()?;
+            samples.push(sample_from_row(&r));
+        }
+        let mut snapshots = Vec::with_capacity(nsnap as usize);
+        for _ in 0..nsnap {
+            let strain = f()?;
+            snapshots.push((strain, points(&mut f)?));
+        }
+        Ok(QuasiStaticState {
+            step,
+            evals_total,
+            work,
+            dissipated,
+            tool_books,
+            x,
+            samples,
+            snapshots,
+        })
+    }
 }
 
 #[derive(Clone, Debug, serde::Serialize)]
@@ -478,10 +655,34 @@ pub fn run(
     let mut steps = 0;
     let mut evals_total = 0u64;
     let mut wall_maps = Vec::new();
+    // Quasi-static: continue from a state file, keep one.
+    let options = serde_json::to_string(o).expect("options serialise");
+    let mut snap_x: Vec<(f64, Vec<DVec3>)> = Vec::new();
+    let mut first = 1;
+    if let Some(path) = o.state_file.as_ref().filter(|p| p.exists()) {
+        let bytes = std::fs::read(path)
+            .map_err(|e| ScenarioError::Input(format!("cannot read the state {}: {e}", path.display())))?;
+        let st = QuasiStaticState::from_bytes(&bytes, &options, sim.nodes())
+            .map_err(|e| ScenarioError::Input(format!("the state {} cannot continue this run: {e}", path.display())))?;
+        sim.x.copy_from_slice(&st.x);
+        super::set_protocol_time(&mut sim, travel / v * st.step as f64 / total_steps as f64);
+        (sim.work, sim.dissipated) = (st.work, st.dissipated);
+        super::tools_mut(&mut sim).set_books(st.tool_books);
+        (samples, evals_total, first, steps) = (st.samples, st.evals_total, st.step + 1, st.step);
+        for (strain, xs) in st.snapshots {
+            snapshot(strain, &xs, &triangles);
+            if let Some((nodes, tris)) = &wall {
+                let w = WallPattern::measure(&sim.x0, &xs, nodes, o.size * h, height, h);
+                wall_maps.push((strain, wall_map(&sim.x0, &triangles, tris, &w, strain), w));
+            }
+            snap_x.push((strain, xs));
+            next_snap += 1;
+        }
+    }
     // A progress bar on an interactive terminal only (nothing in pipes,
     // logs or tests).
     let bar = crate::run::terminal_bar(total_steps);
-    for step in 1..=total_steps {
+    for step in first..=total_steps {
         steps = step;
         let (mut evals, mut residual, mut converged) = (0, f64::NAN, true);
         if quasi_static {
@@ -570,7 +771,24 @@ pub fn run(
                     let w = WallPattern::measure(&sim.x0, &sim.x, nodes, o.size * h, height, h);
                     wall_maps.push((strain, wall_map(&sim.x0, &triangles, tris, &w, strain), w));
                 }
+                if o.state_file.is_some() {
+                    snap_x.push((strain, sim.x.clone()));
+                }
                 next_snap += 1;
+            }
+            if let (true, Some(path)) = (quasi_static, &o.state_file) {
+                let st = QuasiStaticState {
+                    step,
+                    evals_total,
+                    work: sim.work,
+                    dissipated: sim.dissipated,
+                    tool_books: super::tools(&sim).books(),
+                    x: sim.x.clone(),
+                    samples: samples.clone(),
+                    snapshots: snap_x.clone(),
+                };
+                crate::output::write_atomic(path, &st.to_bytes(&options))
+                    .map_err(|e| ScenarioError::Failed(format!("cannot write the state {}: {e}", path.display())))?;
             }
             // Force control: a collapse carries the plate past the window.
             if o.load.is_some() && strain > o.strain {
@@ -763,9 +981,49 @@ fn wall_map(x0: &[DVec3], triangles: &[[u32; 3]], wall_tris: &[u32], w: &WallPat
 }
 
 /// `crumple scenario can|box`.
-pub fn command(o: &ShellOptions, out: Option<&std::path::Path>, overwrite: bool) -> Result<String, ScenarioError> {
+/// The state file a quasi-static run keeps in its output folder while it
+/// runs (removed when the outputs are written).
+pub const STATE_FILE: &str = "quasistatic_state.bin";
+
+/// `crumple scenario can|box|plates`: run, write the outputs into `out`
+/// (refused if it holds files, unless `overwrite`), report. Quasi-static
+/// runs with `out` keep their state there after each step; `resume`
+/// continues a stopped one from it.
+pub fn command(
+    o: &ShellOptions,
+    out: Option<&std::path::Path>,
+    overwrite: bool,
+    resume: bool,
+) -> Result<String, ScenarioError> {
     check(o)?;
-    let mut sink = Sink::new(out, overwrite)?;
+    let state = out.filter(|_| o.loading == "quasistatic").map(|d| d.join(STATE_FILE));
+    match &state {
+        None if resume => {
+            return input("--resume continues a quasi-static run (--loading quasistatic) in its output folder (-o DIR)");
+        }
+        Some(p) if resume && !p.exists() => {
+            return input(format!(
+                "--resume: {} holds no state of a stopped run ({STATE_FILE})",
+                p.parent().unwrap().display()
+            ));
+        }
+        Some(p) if p.exists() && !resume && !overwrite => {
+            return input(format!(
+                "{} holds the state of a stopped quasi-static run: --resume continues it, --overwrite starts afresh",
+                p.parent().unwrap().display()
+            ));
+        }
+        _ => {}
+    }
+    let mut sink = Sink::new(out, overwrite || resume)?;
+    if let (false, Some(p)) = (resume, &state) {
+        // --overwrite: start afresh.
+        let _ = std::fs::remove_file(p);
+    }
+    let o = &ShellOptions {
+        state_file: state.clone(),
+        ..o.clone()
+    };
     let mut snaps: Vec<(f64, String)> = Vec::new();
     let mut files: Vec<(String, String)> = Vec::new();
     let r = run(o, |strain, x, tris| {
@@ -780,55 +1038,8 @@ pub fn command(o: &ShellOptions, out: Option<&std::path::Path>, overwrite: bool)
         sink.write(&format!("can_wall_{k:04}.png"), png)?;
     }
     sink.write(&format!("{}.pvd", o.kind), crate::output::vtk::pvd(&snaps).as_bytes())?;
-    let rows: Vec<Vec<f64>> = r
-        .samples
-        .iter()
-        .map(|s| {
-            vec![
-                s.strain,
-                s.force,
-                s.top,
-                s.base,
-                s.stretching,
-                s.bending,
-                s.contact,
-                s.kinetic,
-                s.work,
-                s.dissipated,
-                s.contacts as f64,
-                s.wall_strain,
-                s.applied,
-                s.evals as f64,
-                s.residual,
-                f64::from(u8::from(s.converged)),
-            ]
-        })
-        .collect();
-    sink.write(
-        &format!("{}.csv", o.kind),
-        csv(
-            &[
-                "strain",
-                "force_over_yh2",
-                "force_top_over_yh2",
-                "force_base_over_yh2",
-                "stretching_J",
-                "bending_J",
-                "contact_J",
-                "kinetic_J",
-                "work_J",
-                "dissipated_J",
-                "contacts",
-                "wall_strain",
-                "applied_load_over_yh2",
-                "evals",
-                "residual_k_over_a",
-                "converged",
-            ],
-            &rows,
-        )
-        .as_bytes(),
-    )?;
+    let rows: Vec<Vec<f64>> = r.samples.iter().map(|s| sample_row(s).to_vec()).collect();
+    sink.write(&format!("{}.csv", o.kind), csv(&SAMPLE_COLUMNS, &rows).as_bytes())?;
     let summary = serde_json::json!({ "options": o, "result": {
         "kind": r.kind, "nodes": r.nodes, "peak_force_over_yh2": r.peak_force, "peak_strain": r.peak_strain,
         "reference_peak_over_yh2": r.reference_peak, "stiffness_N": r.stiffness,
@@ -839,6 +1050,11 @@ pub fn command(o: &ShellOptions, out: Option<&std::path::Path>, overwrite: bool)
         &format!("{}.json", o.kind),
         serde_json::to_string_pretty(&summary).unwrap().as_bytes(),
     )?;
+    if let Some(p) = &state {
+        // And the temporary of an atomic write a kill interrupted.
+        let _ = std::fs::remove_file(p);
+        let _ = std::fs::remove_file(p.with_file_name(format!(".{STATE_FILE}.tmp")));
+    }
     let mut t = String::new();
     let steps = if o.loading == "quasistatic" {
         format!("quasi-static, {} steps, {} force evaluations", r.samples.len(), r.steps)
