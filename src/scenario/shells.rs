@@ -360,6 +360,9 @@ pub struct ShellResult {
 }
 
 pub fn check(o: &ShellOptions) -> Result<(), ScenarioError> {
+    if o.state_file.is_some() && o.loading != "quasistatic" {
+        return input("a state file (resume) is kept by quasi-static runs only (--loading quasistatic)");
+    }
     if !["can", "box", "mesh"].contains(&o.kind.as_str()) {
         return input(format!("shell kind {}: allowed are can, box, mesh", o.kind));
     }
@@ -999,7 +1002,9 @@ pub fn command(
     let state = out.filter(|_| o.loading == "quasistatic").map(|d| d.join(STATE_FILE));
     match &state {
         None if resume => {
-            return input("--resume continues a quasi-static run (--loading quasistatic) in its output folder (-o DIR)");
+            return input(
+                "--resume continues a quasi-static run (--loading quasistatic) in its output folder (-o DIR)",
+            );
         }
         Some(p) if resume && !p.exists() => {
             return input(format!(
