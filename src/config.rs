@@ -674,10 +674,7 @@ fn read_sheet_mesh(p: &str, base: Option<&std::path::Path>) -> Result<(SheetMesh
         )
     })?;
     let q = imp.mesh.quality();
-    let max_degree = (0..topo.nodes)
-        .map(|i| (topo.nbr_start[i + 1] - topo.nbr_start[i]) as usize)
-        .max()
-        .unwrap_or(0);
+    let max_degree = (0..topo.nodes).map(|i| topo.degree(i)).max().unwrap_or(0);
     let max_rest_angle = crate::forces::rest_hinges::RestHinges::new(&topo, &x0, 1.0).max_rest_angle();
     let node_areas = crate::setup::node_areas(&x0, &triangles);
     let (min_node_area, max_node_area) = node_areas
@@ -889,9 +886,9 @@ impl Config {
         };
         let mut sheet_mesh = None;
         let mut mesh_out = None;
-        // A generated lattice with lumped masses: its nodes and topology,
-        // for the per-node time-step bound.
-        let mut lattice_sheet: Option<(Vec<glam::DVec3>, crate::topology::Topology)> = None;
+        // A generated lattice with lumped masses: its nodes, topology and
+        // node areas, for the lightest node and the per-node time-step bound.
+        let mut lattice_sheet: Option<(Vec<glam::DVec3>, crate::topology::Topology, Vec<f64>)> = None;
         let (shape, a, width, nodes, ntri, nedges, nhinges, area, enclosing_r, exact_count) = if let Some(mp) = &s.mesh
         {
             if let Some(k) = lattice_keys(s).first() {
@@ -1103,7 +1100,8 @@ impl Config {
                     r,
                 );
                 if lumped {
-                    lattice_sheet = Some((mesh.reference, topo));
+                    let areas = crate::setup::node_areas(&mesh.reference, &topo.triangles);
+                    lattice_sheet = Some((mesh.reference, topo, areas));
                 }
                 counts
             } else {
@@ -1259,12 +1257,7 @@ impl Config {
             // (not generated here) a corner node of a single triangle, a
             // third of √3/4 a² (a sixth of an interior node's).
             None if lumped => match &lattice_sheet {
-                Some((x0, topo)) => {
-                    rho * h
-                        * crate::setup::node_areas(x0, &topo.triangles)
-                            .into_iter()
-                            .fold(f64::INFINITY, f64::min)
-                }
+                Some((_, _, areas)) => rho * h * areas.iter().copied().fold(f64::INFINITY, f64::min),
                 None => rho * h * 3f64.sqrt() / 12.0 * a * a,
             },
             _ => mass,
@@ -1531,12 +1524,8 @@ impl Config {
             // (`setup::node_frequency_bound`), on the mesh or the generated
             // lattice; beyond 4·10⁶ nodes (not generated here) a lattice's
             // worst node, a corner of one triangle (d = 2, m/6).
-            let bound = |topo: &crate::topology::Topology, x0: &[glam::DVec3]| {
-                let masses: Vec<f64> = crate::setup::node_areas(x0, &topo.triangles)
-                    .iter()
-                    .map(|&area| rho * h * area)
-                    .collect();
-                let degree = |i: usize| (topo.nbr_start[i + 1] - topo.nbr_start[i]) as f64;
+            let bound = |topo: &crate::topology::Topology, x0: &[glam::DVec3], areas: &[f64]| {
+                let masses: Vec<f64> = areas.iter().map(|&area| rho * h * area).collect();
                 let (stretch, hinge): (Vec<f64>, Vec<f64>) = if continuum {
                     let membrane = crate::forces::membrane::Membrane::new(topo, x0, 2.0 * k / 3f64.sqrt(), poisson);
                     let plate = crate::forces::plate::PlateBending::new(topo, x0, kappa, poisson);
@@ -1546,7 +1535,10 @@ impl Config {
                         kh_plate.iter().map(|&p| kh.max(p)).collect(),
                     )
                 } else {
-                    ((0..topo.nodes).map(|i| k * degree(i)).collect(), vec![kh; topo.nodes])
+                    (
+                        (0..topo.nodes).map(|i| k * topo.degree(i) as f64).collect(),
+                        vec![kh; topo.nodes],
+                    )
                 };
                 crate::setup::node_frequency_bound(topo, x0, &masses, &stretch, &hinge, kc_node + kw)
             };
@@ -1554,8 +1546,9 @@ impl Config {
                 (Some(sm), _) => bound(
                     &crate::topology::Topology::build(sm.x0.len(), &sm.triangles).expect("checked"),
                     &sm.x0,
+                    &crate::setup::node_areas(&sm.x0, &sm.triangles),
                 ),
-                (None, Some((x0, topo))) => bound(topo, x0),
+                (None, Some((x0, topo, areas))) => bound(topo, x0, areas),
                 (None, None) => (2.0 * (6.0 * k + hinge_stiffness_bound(kh, 1.0, a)) + 6.0 * (kc_node + kw)) / mass,
             };
             (w2.sqrt(), 0.0, kappa)

@@ -134,7 +134,7 @@ pub fn node_frequency_bound(
     (0..n)
         .filter(|&i| shortest[i].is_finite())
         .map(|i| {
-            let d = (topo.nbr_start[i + 1] - topo.nbr_start[i]) as f64;
+            let d = topo.degree(i) as f64;
             let s = stretch[i] + hinge_stiffness_bound(hinge[i], d / 6.0, shortest[i]) + extra;
             s / masses[i]
         })

@@ -91,6 +91,11 @@ pub enum TopologyError {
 }
 
 impl Topology {
+    /// The number of edges at node `i`.
+    pub fn degree(&self, i: usize) -> usize {
+        (self.nbr_start[i + 1] - self.nbr_start[i]) as usize
+    }
+
     pub fn build(nodes: usize, triangles: &[[u32; 3]]) -> Result<Self, TopologyError> {
         // Directed half-edge -> (triangle, opposite node).
         let mut half: HashMap<(u32, u32), (usize, u32)> = HashMap::with_capacity(triangles.len() * 3);

@@ -25,6 +25,7 @@ use crate::mesh::shells::{CanPart, can_wall, closed_box, closed_can};
 use crate::tools::{Clamp, ForceDrive, Shape, Tool, Tools};
 use crate::topology::Topology;
 use glam::DVec3;
+use std::borrow::Cow;
 use std::fmt::Write as _;
 
 #[derive(Clone, Debug, serde::Serialize)]
@@ -225,8 +226,9 @@ fn sample_from_row(r: &[f64]) -> ShellSample {
     }
 }
 
-/// What a quasi-static run keeps after each relaxed step (`state_file`).
-struct QuasiStaticState {
+/// What a quasi-static run keeps after each relaxed step (`state_file`):
+/// borrowed from the run to be written, owned when read back.
+struct QuasiStaticState<'a> {
     step: u64,
     evals_total: u64,
     /// The simulation's work and dissipation books.
@@ -234,15 +236,15 @@ struct QuasiStaticState {
     dissipated: f64,
     /// The plates' (or clamps') work books ([`crate::tools::Tools::books`]).
     tool_books: [f64; 3],
-    x: Vec<DVec3>,
-    samples: Vec<ShellSample>,
+    x: Cow<'a, [DVec3]>,
+    samples: Cow<'a, [ShellSample]>,
     /// The snapshots so far: strain and positions.
-    snapshots: Vec<(f64, Vec<DVec3>)>,
+    snapshots: Cow<'a, [(f64, Vec<DVec3>)]>,
 }
 
 const STATE_MAGIC: &[u8; 8] = b"CRQSTAT1";
 
-impl QuasiStaticState {
+impl QuasiStaticState<'_> {
     /// Little-endian: magic, the options (JSON) with their length, the
     /// counts, then every number as f64 bits (exact).
     fn to_bytes(&self, options: &str) -> Vec<u8> {
@@ -265,7 +267,7 @@ impl QuasiStaticState {
         self.tool_books.iter().for_each(|&v| f(v));
         self.x.iter().flat_map(|p| p.to_array()).for_each(&mut f);
         self.samples.iter().flat_map(sample_row).for_each(&mut f);
-        for (strain, x) in &self.snapshots {
+        for (strain, x) in self.snapshots.iter() {
             f(*strain);
             x.iter().flat_map(|p| p.to_array()).for_each(&mut f);
         }
@@ -323,9 +325,9 @@ impl QuasiStaticState {
             work,
             dissipated,
             tool_books,
-            x,
-            samples,
-            snapshots,
+            x: Cow::Owned(x),
+            samples: Cow::Owned(samples),
+            snapshots: Cow::Owned(snapshots),
         })
     }
 }
@@ -658,6 +660,15 @@ pub fn run(
     let mut steps = 0;
     let mut evals_total = 0u64;
     let mut wall_maps = Vec::new();
+    // A snapshot: the caller's, and a can's wall map.
+    let rest = sim.x0.clone();
+    let mut record = |strain: f64, xs: &[DVec3]| {
+        snapshot(strain, xs, &triangles);
+        if let Some((nodes, tris)) = &wall {
+            let w = WallPattern::measure(&rest, xs, nodes, o.size * h, height, h);
+            wall_maps.push((strain, wall_map(&rest, &triangles, tris, &w, strain), w));
+        }
+    };
     // Quasi-static: continue from a state file, keep one.
     let options = serde_json::to_string(o).expect("options serialise");
     let mut snap_x: Vec<(f64, Vec<DVec3>)> = Vec::new();
@@ -671,13 +682,9 @@ pub fn run(
         super::set_protocol_time(&mut sim, travel / v * st.step as f64 / total_steps as f64);
         (sim.work, sim.dissipated) = (st.work, st.dissipated);
         super::tools_mut(&mut sim).set_books(st.tool_books);
-        (samples, evals_total, first, steps) = (st.samples, st.evals_total, st.step + 1, st.step);
-        for (strain, xs) in st.snapshots {
-            snapshot(strain, &xs, &triangles);
-            if let Some((nodes, tris)) = &wall {
-                let w = WallPattern::measure(&sim.x0, &xs, nodes, o.size * h, height, h);
-                wall_maps.push((strain, wall_map(&sim.x0, &triangles, tris, &w, strain), w));
-            }
+        (samples, evals_total, first, steps) = (st.samples.into_owned(), st.evals_total, st.step + 1, st.step);
+        for (strain, xs) in st.snapshots.into_owned() {
+            record(strain, &xs);
             snap_x.push((strain, xs));
             next_snap += 1;
         }
@@ -769,26 +776,23 @@ pub fn run(
                 )));
             }
             if next_snap < snap_at.len() && strain >= snap_at[next_snap] * o.strain - 1e-12 {
-                snapshot(strain, &sim.x, &triangles);
-                if let Some((nodes, tris)) = &wall {
-                    let w = WallPattern::measure(&sim.x0, &sim.x, nodes, o.size * h, height, h);
-                    wall_maps.push((strain, wall_map(&sim.x0, &triangles, tris, &w, strain), w));
-                }
+                record(strain, &sim.x);
                 if o.state_file.is_some() {
                     snap_x.push((strain, sim.x.clone()));
                 }
                 next_snap += 1;
             }
-            if let (true, Some(path)) = (quasi_static, &o.state_file) {
+            // (`check`: quasi-static runs only.)
+            if let Some(path) = &o.state_file {
                 let st = QuasiStaticState {
                     step,
                     evals_total,
                     work: sim.work,
                     dissipated: sim.dissipated,
                     tool_books: super::tools(&sim).books(),
-                    x: sim.x.clone(),
-                    samples: samples.clone(),
-                    snapshots: snap_x.clone(),
+                    x: Cow::Borrowed(&sim.x),
+                    samples: Cow::Borrowed(&samples),
+                    snapshots: Cow::Borrowed(&snap_x),
                 };
                 crate::output::write_atomic(path, &st.to_bytes(&options))
                     .map_err(|e| ScenarioError::Failed(format!("cannot write the state {}: {e}", path.display())))?;
@@ -983,7 +987,6 @@ fn wall_map(x0: &[DVec3], triangles: &[[u32; 3]], wall_tris: &[u32], w: &WallPat
     render_map(&pos, &tris, &Field::Nodes(&field), &opts, 1200, height).to_png()
 }
 
-/// `crumple scenario can|box`.
 /// The state file a quasi-static run keeps in its output folder while it
 /// runs (removed when the outputs are written).
 pub const STATE_FILE: &str = "quasistatic_state.bin";
