@@ -512,6 +512,11 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::from(3)
         }
+        Err(ScenarioError::Partial { report, error }) => {
+            print!("{report}");
+            eprintln!("error: {error}");
+            ExitCode::from(3)
+        }
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE

@@ -1115,3 +1115,150 @@ fn a_killed_quasi_static_can_resumes_from_its_state_file_to_the_same_bits() {
     }
     let _ = std::fs::remove_dir_all(d);
 }
+
+/// The CSV rows of `path` without the header, each without its `skip`th
+/// field (wall-clock seconds, which differ between runs).
+fn csv_rows_without(path: &std::path::Path, skip: Option<usize>) -> Vec<String> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .enumerate()
+                .filter(|(i, _)| Some(*i) != skip)
+                .map(|(_, f)| f)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect()
+}
+
+#[test]
+fn a_d_cone_or_ridge_that_stops_part_way_writes_what_converged_and_exits_with_status_3() {
+    let json =
+        |p: std::path::PathBuf| -> serde_json::Value { serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap() };
+    // The d-cone: the uninterrupted run first, for the evaluation counts.
+    let dcone = [
+        "scenario",
+        "dcone",
+        "--rp-over-h",
+        "100",
+        "--nodes",
+        "10",
+        "--eps",
+        "0.2,0.25,0.6",
+    ];
+    let full = tmp("stopped", "dcone_full");
+    let o = bin()
+        .args(dcone)
+        .args(["--tolerance", "1e-2", "-o"])
+        .arg(&full)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let evals: Vec<u64> = json(full.join("dcone.json"))["states"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["iterations"].as_u64().unwrap())
+        .collect();
+    let limit = evals[0].max(evals[1]);
+    assert!(
+        evals[2] > limit,
+        "the test needs ε = 0.6 to take the most evaluations: {evals:?}"
+    );
+    // With that limit the third push depth cannot converge.
+    let part = tmp("stopped", "dcone_part");
+    let o = bin()
+        .args(dcone)
+        .args(["--tolerance", "1e-2", "--max-evals", &limit.to_string(), "-o"])
+        .arg(&part)
+        .output()
+        .unwrap();
+    let (out, err) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(3), "{out}\n{err}");
+    assert!(out.contains("STOPPED after 2 of 3 push depths"), "{out}");
+    assert!(
+        err.contains("ε = 0.6") && err.contains("did not converge") && err.contains("--max-evals"),
+        "{err}"
+    );
+    // The two converged rows are the uninterrupted run's (seconds aside),
+    // with their snapshots; the summary says where it stopped.
+    let seconds = Some(21);
+    assert_eq!(
+        csv_rows_without(&part.join("dcone.csv"), seconds),
+        csv_rows_without(&full.join("dcone.csv"), seconds)[..2]
+    );
+    assert!(part.join("dcone_0001.vtu").is_file() && !part.join("dcone_0002.vtu").exists());
+    assert!(
+        std::fs::read_to_string(part.join("dcone.pvd"))
+            .unwrap()
+            .contains("dcone_0001.vtu")
+    );
+    let stopped = json(part.join("dcone.json"))["stopped"].as_str().unwrap().to_string();
+    assert!(stopped.contains("ε = 0.6"), "{stopped}");
+    assert!(json(full.join("dcone.json"))["stopped"].is_null());
+    // The ridge: X/h = 10, then X/h = 40 with at most as many evaluations
+    // per increment as the whole X/h = 10 ridge took.
+    let first = tmp("stopped", "ridge_first");
+    let o = bin()
+        .args(["scenario", "ridge", "--ratios", "10", "--nodes", "12", "-o"])
+        .arg(&first)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let limit = json(first.join("ridge.json"))["results"][0]["force_evaluations"]
+        .as_u64()
+        .unwrap();
+    let part = tmp("stopped", "ridge_part");
+    let o = bin()
+        .args([
+            "scenario",
+            "ridge",
+            "--ratios",
+            "10,40",
+            "--nodes",
+            "12",
+            "--max-evals",
+            &limit.to_string(),
+            "-o",
+        ])
+        .arg(&part)
+        .output()
+        .unwrap();
+    let (out, err) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(3), "{out}\n{err}");
+    assert!(out.contains("STOPPED after 1 of 2 ridges"), "{out}");
+    assert!(err.contains("X/h = 40") && err.contains("did not converge"), "{err}");
+    assert_eq!(
+        csv_rows_without(&part.join("ridge.csv"), None),
+        csv_rows_without(&first.join("ridge.csv"), None)
+    );
+    assert!(part.join("ridge_xh10.vtu").is_file() && !part.join("ridge_xh40.vtu").exists());
+    assert!(
+        json(part.join("ridge.json"))["stopped"]
+            .as_str()
+            .unwrap()
+            .contains("X/h = 40")
+    );
+    // A first ridge that fails is an error with nothing to report.
+    let none = tmp("stopped", "ridge_none");
+    let o = bin()
+        .args([
+            "scenario",
+            "ridge",
+            "--ratios",
+            "40",
+            "--nodes",
+            "12",
+            "--max-evals",
+            &limit.to_string(),
+            "-o",
+        ])
+        .arg(&none)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(3));
+    assert!(!none.join("ridge.csv").exists() && String::from_utf8_lossy(&o.stdout).is_empty());
+}

@@ -603,8 +603,22 @@ pub fn run(o: &DconeOptions) -> Result<(Vec<DconeState>, Lattice, usize), Scenar
 /// [`run`], calling `observe(ε, positions, triangles)` with each relaxed state.
 pub fn run_observed(
     o: &DconeOptions,
-    mut observe: impl FnMut(f64, &[DVec3], &[[u32; 3]]),
+    observe: impl FnMut(f64, &[DVec3], &[[u32; 3]]),
 ) -> Result<(Vec<DconeState>, Lattice, usize), ScenarioError> {
+    let (states, lat, nodes, failure) = run_until_failure(o, observe)?;
+    match failure {
+        Some(why) => Err(ScenarioError::Failed(why)),
+        None => Ok((states, lat, nodes)),
+    }
+}
+
+/// [`run_observed`], stopping at the first push depth whose relaxation
+/// does not converge: the states relaxed before it, and why it stopped
+/// (None: every push depth converged).
+pub fn run_until_failure(
+    o: &DconeOptions,
+    mut observe: impl FnMut(f64, &[DVec3], &[[u32; 3]]),
+) -> Result<(Vec<DconeState>, Lattice, usize, Option<String>), ScenarioError> {
     check(o)?;
     let rp = 1.0;
     let h = rp / o.rp_over_h;
@@ -715,6 +729,7 @@ pub fn run_observed(
     let f_unit = lat.hinge_constant / a;
     let kappa = lat.bending_modulus;
     let mut out = Vec::new();
+    let mut failure = None;
     let mut prev_eps = eps0;
     for &eps in &o.eps {
         // Predictor: the small-ε d-cone is self-similar in ε, so the last
@@ -727,12 +742,14 @@ pub fn run_observed(
         let q = super::relax_with(&mut sim, &o.minimizer, o.tolerance * f_unit, o.max_evals, 0.25 * a);
         let seconds = clock.elapsed().as_secs_f64();
         if !q.converged {
-            return Err(ScenarioError::Failed(format!(
-                "d-cone at ε = {eps}: the relaxation ({}) did not converge in {} force evaluations (residual {:.2e} K/a)",
+            failure = Some(format!(
+                "d-cone at ε = {eps}: the relaxation ({}) did not converge in {} force evaluations (residual {:.2e} K/a, tolerance {:e}; --max-evals raises the limit)",
                 o.minimizer,
                 q.iterations,
-                q.max_force / f_unit
-            )));
+                q.max_force / f_unit,
+                o.tolerance
+            ));
+            break;
         }
         let t = super::tools(&sim);
         let force = t.loads()[1].force.z;
@@ -821,7 +838,7 @@ pub fn run_observed(
         });
     }
     let nodes = sim.nodes();
-    Ok((out, lat, nodes))
+    Ok((out, lat, nodes, failure))
 }
 
 /// Bending energy a one-fold cone of width `width` (rad) costs over the
@@ -938,12 +955,17 @@ pub fn command(o: &DconeOptions, out: Option<&std::path::Path>, overwrite: bool)
     let mut sink = Sink::new(out, overwrite)?;
     // One snapshot per push depth (ParaView: dcone.pvd, "time" = ε).
     let mut snaps: Vec<(f64, String, String)> = Vec::new();
-    let (states, _lat, nodes) = run_observed(o, |eps, x, tris| {
+    let (states, _lat, nodes, failure) = run_until_failure(o, |eps, x, tris| {
         if out.is_some() {
             let name = format!("dcone_{:04}.vtu", snaps.len());
             snaps.push((eps, name, crate::output::vtk::vtu(x, tris, &[])));
         }
     })?;
+    // A push depth that does not converge ends the run; the ones before it
+    // are written and reported all the same (exit status 3).
+    if states.is_empty() {
+        return Err(ScenarioError::Failed(failure.unwrap_or_default()));
+    }
     for (_, name, text) in &snaps {
         sink.write(name, text.as_bytes())?;
     }
@@ -1130,12 +1152,21 @@ pub fn command(o: &DconeOptions, out: Option<&std::path::Path>, overwrite: bool)
             "options": o, "nodes": nodes, "states": states, "theory_free_width_rad": w_th,
             "theory_width_above_5pc_rad": w_q_th,
             "theory_free_width_at_eps_rad": states.iter().map(|s| at(s.eps).1).collect::<Vec<_>>(),
-            "fitted_ln_rp_over_rcore": ln_core }))
+            "fitted_ln_rp_over_rcore": ln_core, "stopped": failure }))
         .unwrap()
         .as_bytes(),
     )?;
     t.push_str(&sink.footer());
-    Ok(t)
+    match failure {
+        None => Ok(t),
+        Some(why) => Err(super::stopped_part_way(
+            t,
+            why,
+            states.len(),
+            o.eps.len(),
+            "push depths",
+        )),
+    }
 }
 
 #[cfg(test)]

@@ -39,12 +39,37 @@ pub enum ScenarioError {
     /// The run stopped: not resolved, or did not converge (exit status 3).
     #[error("{0}")]
     Failed(String),
+    /// The run stopped part way (exit status 3) after writing what it had
+    /// measured before the failure: `report` is that part's report (with
+    /// the list of files written), `error` why it stopped.
+    #[error("{error}")]
+    Partial { report: String, error: String },
     #[error("cannot write {path}: {source}")]
     Io {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
+}
+
+/// The error of a run that stopped at `why` after `done` of its `total`
+/// `what` (relaxed and written, reported in `report`).
+pub(crate) fn stopped_part_way(
+    mut report: String,
+    why: String,
+    done: usize,
+    total: usize,
+    what: &str,
+) -> ScenarioError {
+    use std::fmt::Write;
+    let _ = writeln!(
+        report,
+        "STOPPED after {done} of {total} {what}: the rows above are the ones that converged"
+    );
+    ScenarioError::Partial {
+        report,
+        error: format!("{why}; the {done} {what} before it are reported and written"),
+    }
 }
 
 pub(crate) fn input<T>(msg: impl Into<String>) -> Result<T, ScenarioError> {

@@ -53,6 +53,10 @@ pub struct RidgeOptions {
     /// must also be below it times a).
     #[arg(long, default_value_t = 1e-5, allow_negative_numbers = true)]
     pub tolerance: f64,
+    /// Quasi-static loading: largest number of force evaluations per
+    /// increment.
+    #[arg(long, default_value_t = 2_000_000)]
+    pub max_evals: usize,
     /// Dynamic loading: ramp time in bending times τ = X²/√(κ/ρh).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub ramp: f64,
@@ -92,6 +96,7 @@ impl Default for RidgeOptions {
             loading: "quasistatic".into(),
             increments: 8,
             tolerance: 1e-5,
+            max_evals: 2_000_000,
             ramp: 1.0,
             damping: 20.0,
             clamp_columns: 2,
@@ -425,7 +430,7 @@ pub fn run_quasi_static(ratio: f64, o: &RidgeOptions) -> Result<(Ridge, RidgeRes
     let clock = std::time::Instant::now();
     let mut done = 0;
     let mut so_far = 0;
-    let states = super::quasi_static(&mut r.sim, &times, o.tolerance * f_unit, 2_000_000, |_, q| {
+    let states = super::quasi_static(&mut r.sim, &times, o.tolerance * f_unit, o.max_evals, |_, q| {
         done += 1;
         so_far += q.iterations + 1;
         if !o.quiet {
@@ -442,8 +447,10 @@ pub fn run_quasi_static(ratio: f64, o: &RidgeOptions) -> Result<(Ridge, RidgeRes
     let last = states.last().unwrap();
     if !last.converged {
         return Err(ScenarioError::Failed(format!(
-            "ridge X/h = {ratio}: the relaxation did not converge (residual {:.3e} K/a)",
-            last.max_force / f_unit
+            "ridge X/h = {ratio}: the relaxation did not converge in {} force evaluations (residual {:.3e} K/a, tolerance {:e}; --max-evals raises the limit)",
+            o.max_evals,
+            last.max_force / f_unit,
+            o.tolerance
         )));
     }
     let evals = states.iter().map(|s| s.iterations + 1).sum();
@@ -545,6 +552,9 @@ pub fn check(o: &RidgeOptions) -> Result<(), ScenarioError> {
     if !(1..=4).contains(&o.clamp_columns) {
         return input(format!("--clamp-columns {}: allowed are 1 to 4", o.clamp_columns));
     }
+    if o.max_evals == 0 {
+        return input("--max-evals 0: must be at least 1");
+    }
     if o.increments == 0 {
         return input("--increments 0: must be at least 1");
     }
@@ -583,16 +593,31 @@ pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool)
     let mut results = Vec::new();
     let mut curves = Vec::new();
     let mut snapshots = Vec::new();
+    // A ridge that does not converge ends the run; the ridges before it
+    // are written and reported all the same (exit status 3).
+    let mut failure = None;
+    let mut done = 0;
     for &ratio in &o.ratios {
-        if o.loading != "dynamic" {
-            let (r, res) = run_quasi_static(ratio, o)?;
-            curves.push((ratio, r.focusing().curve));
-            snapshots.push((ratio, r.snapshot()));
-            results.push(res);
-        }
-        if o.loading != "quasistatic" {
-            let (_, res) = run_dynamic(ratio, o)?;
-            results.push(res);
+        let ridge = (|| {
+            if o.loading != "dynamic" {
+                let (r, res) = run_quasi_static(ratio, o)?;
+                curves.push((ratio, r.focusing().curve));
+                snapshots.push((ratio, r.snapshot()));
+                results.push(res);
+            }
+            if o.loading != "quasistatic" {
+                let (_, res) = run_dynamic(ratio, o)?;
+                results.push(res);
+            }
+            Ok(())
+        })();
+        match ridge {
+            Ok(()) => done += 1,
+            Err(ScenarioError::Failed(why)) if done > 0 => {
+                failure = Some(why);
+                break;
+            }
+            Err(e) => return Err(e),
         }
     }
     let mut t = String::new();
@@ -647,7 +672,7 @@ pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool)
     if qs.len() < 2 {
         qs = results.iter().filter(|r| r.loading == "dynamic").collect();
     }
-    let mut summary = serde_json::json!({ "options": o, "results": results });
+    let mut summary = serde_json::json!({ "options": o, "results": results, "stopped": failure });
     if qs.len() >= 2 {
         let lx: Vec<f64> = qs.iter().map(|r| r.x_over_h.ln()).collect();
         // E/κ: κ ∝ h³ differs between the ratios (X is fixed).
@@ -735,5 +760,8 @@ pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool)
     }
     sink.write("ridge.json", serde_json::to_string_pretty(&summary).unwrap().as_bytes())?;
     t.push_str(&sink.footer());
-    Ok(t)
+    match failure {
+        None => Ok(t),
+        Some(why) => Err(super::stopped_part_way(t, why, done, o.ratios.len(), "ridges")),
+    }
 }
