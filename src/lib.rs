@@ -37,6 +37,7 @@ pub mod run;
 pub mod scenario;
 pub mod setup;
 pub mod sim;
+pub mod sparse;
 pub mod sweep;
 pub mod theory;
 pub mod thermostat;

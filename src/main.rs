@@ -325,6 +325,9 @@ struct ShellArgs {
     /// Quasi-static: largest number of force evaluations per step.
     #[arg(long, default_value_t = 200_000)]
     max_evals: usize,
+    /// Quasi-static: the minimiser of the relaxations, lbfgs, lbfgs-laplacian (preconditioned by the sheet's graph Laplacian: faster, see the README) or fire.
+    #[arg(long, default_value = "lbfgs")]
+    minimizer: String,
     /// Cans: lids (closed can between plates), clamped (open wall, two end rings held at each end), hinged (one ring held) or glued (the lids' nodes held).
     #[arg(long, default_value = "lids")]
     ends: String,
@@ -490,6 +493,7 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
                 loading: a.loading,
                 tolerance: a.tolerance,
                 max_evals: a.max_evals,
+                minimizer: a.minimizer,
                 ends: a.ends,
                 progress: true,
                 ..d

@@ -367,6 +367,27 @@ pub fn lbfgs(
     x: &mut [DVec3],
     mask: &[DVec3],
     p: Lbfgs,
+    force: impl FnMut(&[DVec3], &mut [DVec3]) -> f64,
+) -> FireResult {
+    lbfgs_preconditioned(x, mask, p, None, force)
+}
+
+/// A preconditioner: replaces its argument r by P⁻¹ r.
+pub type Preconditioner<'a> = &'a dyn Fn(&mut [DVec3]);
+
+/// [`lbfgs`] with a preconditioner: `precon(r)` replaces r by P⁻¹ r for a
+/// fixed symmetric positive definite P (e.g. a sheet's shifted graph
+/// Laplacian, [`crate::sparse::LaplacianCholesky`]). It is the initial
+/// inverse Hessian of the two-loop recursion, scaled by sᵀy/yᵀP⁻¹y, and the
+/// metric of the first and of every restarted step (Nocedal & Wright
+/// §7.2; the preconditioned L-BFGS of materials codes, e.g. Packwood et
+/// al., J. Chem. Phys. 144, 164109, 2016). None: plain [`lbfgs`], the
+/// same bits.
+pub fn lbfgs_preconditioned(
+    x: &mut [DVec3],
+    mask: &[DVec3],
+    p: Lbfgs,
+    precon: Option<Preconditioner>,
     mut force: impl FnMut(&[DVec3], &mut [DVec3]) -> f64,
 ) -> FireResult {
     let n = x.len();
@@ -381,6 +402,8 @@ pub fn lbfgs(
     let mut s_hist: Vec<Vec<DVec3>> = Vec::new();
     let mut y_hist: Vec<Vec<DVec3>> = Vec::new();
     let mut rho: Vec<f64> = Vec::new();
+    // yᵀ P⁻¹ y of each pair (preconditioned only).
+    let mut ypy: Vec<f64> = Vec::new();
     let mut d = vec![DVec3::ZERO; n];
     let mut xt = vec![DVec3::ZERO; n];
     let mut ft = vec![DVec3::ZERO; n];
@@ -404,7 +427,13 @@ pub fn lbfgs(
                 *di -= *yi * alpha_k[i];
             }
         }
-        if k > 0 {
+        if let Some(pc) = precon {
+            pc(&mut d);
+            if k > 0 {
+                let gamma = 1.0 / (rho[k - 1] * ypy[k - 1]);
+                d.iter_mut().for_each(|di| *di *= gamma);
+            }
+        } else if k > 0 {
             let gamma = dot(&s_hist[k - 1], &y_hist[k - 1]) / dot(&y_hist[k - 1], &y_hist[k - 1]);
             d.iter_mut().for_each(|di| *di *= gamma);
         }
@@ -423,7 +452,14 @@ pub fn lbfgs(
             s_hist.clear();
             y_hist.clear();
             rho.clear();
+            ypy.clear();
             d.copy_from_slice(&f);
+            if let Some(pc) = precon {
+                pc(&mut d);
+                for (di, m) in d.iter_mut().zip(mask) {
+                    *di *= *m;
+                }
+            }
             slope = dot(&f, &d);
         }
         let dmax = d.iter().map(|v| v.length()).fold(0.0, f64::max);
@@ -472,6 +508,7 @@ pub fn lbfgs(
             s_hist.clear();
             y_hist.clear();
             rho.clear();
+            ypy.clear();
             continue;
         }
         // Curvature pair s = Δx, y = Δ∇E = f_old − f_new.
@@ -486,6 +523,14 @@ pub fn lbfgs(
                 s_hist.remove(0);
                 y_hist.remove(0);
                 rho.remove(0);
+                if !ypy.is_empty() {
+                    ypy.remove(0);
+                }
+            }
+            if let Some(pc) = precon {
+                let mut z = y.clone();
+                pc(&mut z);
+                ypy.push(dot(&y, &z));
             }
             s_hist.push(s);
             y_hist.push(y);
@@ -497,6 +542,69 @@ pub fn lbfgs(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn lbfgs_preconditioned_by_the_exact_hessian_solves_a_stiff_chain_in_a_few_steps() {
+        // E = ½ uᵀ(L + cI)u − bᵀu on a chain of 400 nodes: condition number
+        // 4/c = 4·10⁴; with P = L + cI every direction is the Newton step's
+        // (the first one stretched to the step cap, the line search and the
+        // scaling sᵀy/yᵀP⁻¹y = 1 take it back).
+        let n = 400;
+        let c = 1e-4;
+        let edges: Vec<[u32; 2]> = (0..n as u32 - 1).map(|i| [i, i + 1]).collect();
+        let pos: Vec<DVec3> = (0..n).map(|i| DVec3::new(i as f64, 0.0, 0.0)).collect();
+        let b: Vec<DVec3> = (0..n)
+            .map(|i| DVec3::new((i as f64 * 0.1).sin(), 1.0, if i % 2 == 0 { 1.0 } else { -1.0 }) * 1e-3)
+            .collect();
+        let energy = |u: &[DVec3], f: &mut [DVec3]| {
+            let mut e = 0.0;
+            for (i, fi) in f.iter_mut().enumerate() {
+                *fi = b[i] - u[i] * c;
+                e += 0.5 * c * u[i].length_squared() - b[i].dot(u[i]);
+            }
+            for &[i, j] in &edges {
+                let d = u[i as usize] - u[j as usize];
+                f[i as usize] -= d;
+                f[j as usize] += d;
+                e += 0.5 * d.length_squared();
+            }
+            e
+        };
+        let chol = crate::sparse::LaplacianCholesky::new(n, &edges, &pos, c);
+        let apply = |r: &mut [DVec3]| chol.solve(r);
+        let mask = vec![DVec3::ONE; n];
+        let p = Lbfgs {
+            memory: 10,
+            max_step: 1e3,
+            f_tol: 1e-10,
+            max_iter: 100_000,
+        };
+        let mut u = vec![DVec3::ZERO; n];
+        let pre = lbfgs_preconditioned(&mut u, &mask, p, Some(&apply), energy);
+        assert!(pre.converged && pre.iterations <= 12, "{pre:?}");
+        // The exact solution.
+        let mut exact = b.clone();
+        chol.solve(&mut exact);
+        let err = u
+            .iter()
+            .zip(&exact)
+            .map(|(a, b)| (*a - *b).length())
+            .fold(0.0, f64::max);
+        assert!(
+            err < 1e-6 * exact.iter().map(|v| v.length()).fold(0.0, f64::max),
+            "{err:e}"
+        );
+        let mut v = vec![DVec3::ZERO; n];
+        let plain = lbfgs(&mut v, &mask, p, energy);
+        assert!(
+            plain.converged && plain.iterations > 10 * pre.iterations,
+            "{plain:?} vs {pre:?}"
+        );
+        eprintln!(
+            "force evaluations: preconditioned {}, plain {}",
+            pre.iterations, plain.iterations
+        );
+    }
     #[test]
     fn fire_finds_the_minimum_of_a_quadratic_bowl() {
         let c = DVec3::new(1.0, -2.0, 0.5);

@@ -1262,3 +1262,46 @@ fn a_d_cone_or_ridge_that_stops_part_way_writes_what_converged_and_exits_with_st
     assert_eq!(o.status.code(), Some(3));
     assert!(!none.join("ridge.csv").exists() && String::from_utf8_lossy(&o.stdout).is_empty());
 }
+
+#[test]
+fn the_laplacian_preconditioned_lbfgs_finds_the_can_s_linear_equilibrium_in_fewer_evaluations() {
+    // R/h = 25 (a = 2h), two plate steps in the linear regime, where the
+    // equilibrium is unique. Reference: plain L-BFGS at 10⁻⁶ K/a.
+    let at = |minimizer: &str, tolerance: f64| {
+        let o = ShellOptions {
+            size: 25.0,
+            a_over_h: 2.0,
+            strain: 0.004,
+            samples: 2,
+            loading: "quasistatic".into(),
+            tolerance,
+            minimizer: minimizer.into(),
+            ..ShellOptions::can()
+        };
+        let r = shells::run(&o, |_, _, _| {}).unwrap();
+        assert_eq!(r.unconverged, 0, "{minimizer} at {tolerance}");
+        let evals: usize = r.samples.iter().map(|s| s.evals).sum();
+        (r.samples.iter().map(|s| s.force).collect::<Vec<_>>(), evals)
+    };
+    let (exact, _) = at("lbfgs", 1e-6);
+    for tolerance in [1e-4, 1e-6] {
+        let (plain, plain_evals) = at("lbfgs", tolerance);
+        let (pre, pre_evals) = at("lbfgs-laplacian", tolerance);
+        for ((p, q), e) in plain.iter().zip(&pre).zip(&exact) {
+            // The same equilibrium (measured: within 2.2·10⁻⁵ of the
+            // reference at 10⁻⁴ K/a, both minimisers).
+            assert!(
+                (q - e).abs() < 1e-4 * e,
+                "tolerance {tolerance}: {q} vs {e} (plain {p})"
+            );
+        }
+        // Measured 237 vs 540 (10⁻⁴) and 457 vs 1328 (10⁻⁶).
+        assert!(
+            2 * pre_evals < plain_evals,
+            "tolerance {tolerance}: {pre_evals} vs {plain_evals} force evaluations"
+        );
+        eprintln!(
+            "tolerance {tolerance}: force evaluations {pre_evals} preconditioned, {plain_evals} plain; F {pre:?} vs {plain:?}, exact {exact:?}"
+        );
+    }
+}

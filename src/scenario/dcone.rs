@@ -66,7 +66,8 @@ pub struct DconeOptions {
     /// Azimuth (degrees, about the push point, from +x) of the seeded fold.
     #[arg(long, default_value_t = 180.0, allow_negative_numbers = true)]
     pub seed_azimuth: f64,
-    /// Minimiser of the relaxations: lbfgs or fire.
+    /// Minimiser of the relaxations: lbfgs, lbfgs-laplacian (preconditioned
+    /// by the sheet's graph Laplacian: faster, see the README) or fire.
     #[arg(long, default_value = "lbfgs")]
     pub minimizer: String,
     /// Largest number of force evaluations per increment.
@@ -227,8 +228,12 @@ pub fn check(o: &DconeOptions) -> Result<(), ScenarioError> {
     if !o.seed_azimuth.is_finite() {
         return input(format!("--seed-azimuth {}: must be finite", o.seed_azimuth));
     }
-    if !["lbfgs", "fire"].contains(&o.minimizer.as_str()) {
-        return input(format!("--minimizer {}: allowed are lbfgs, fire", o.minimizer));
+    if !super::MINIMIZERS.contains(&o.minimizer.as_str()) {
+        return input(format!(
+            "--minimizer {}: allowed are {}",
+            o.minimizer,
+            super::MINIMIZERS.join(", ")
+        ));
     }
     if o.max_evals < 10 {
         return input(format!("--max-evals {}: must be at least 10", o.max_evals));

@@ -23,7 +23,7 @@ use crate::confinement::Confinement;
 use crate::forces::ForceTerm;
 use crate::forces::rest_hinges::RestHinges;
 use crate::forces::springs::Springs;
-use crate::minimize::{Fire, FireResult, Lbfgs, PlasticUpdate, fire, fire_simulation, lbfgs};
+use crate::minimize::{Fire, FireResult, Lbfgs, PlasticUpdate, fire, fire_simulation, lbfgs_preconditioned};
 use crate::sim::Simulation;
 use crate::tools::Tools;
 use crate::topology::Topology;
@@ -338,16 +338,31 @@ pub fn relax_beam(sim: &mut Simulation, f_tol: f64, max_iter: usize) -> FireResu
     fire_simulation(sim, p, f_tol * a, PlasticUpdate::Increment)
 }
 
+/// The shift c of the preconditioner `L + c I` of [`relax_with`]'s
+/// "lbfgs-laplacian" (L the sheet's graph Laplacian, unit weight per edge):
+/// the preconditioning reaches wavelengths up to about 2π/√c ≈ 60 lattice
+/// constants. Chosen on the d-cone at Rp/h = 2000 (lattice disc, 30
+/// spacings, ε = 0.1: c = 0.1, 0.01, 10⁻³, 10⁻⁴ took 1.54, 0.89, 1.24,
+/// 3.0 ·10⁵ force evaluations; unpreconditioned 6.7·10⁵).
+pub const PRECONDITIONER_SHIFT: f64 = 1e-2;
+
+/// The minimisers of [`relax_with`].
+pub const MINIMIZERS: [&str; 3] = ["lbfgs", "lbfgs-laplacian", "fire"];
+
 /// Relax the sheet at the current protocol time to mechanical equilibrium
-/// by `method`: "fire" ([`relax`]) or "lbfgs" ([`crate::minimize::lbfgs`]
-/// on the total potential energy, elastic + tools + contacts, 20
-/// correction pairs, steps capped at `max_step` per node). Stop when the
-/// largest force component is below `f_tol` (N) or after `max_iter` force
-/// evaluations; velocities are zeroed; `iterations` = force evaluations.
-/// A beam sheet is always relaxed by [`relax_beam`] (L-BFGS here does not
-/// move the rotations).
+/// by `method`: "fire" ([`relax`]), "lbfgs" ([`crate::minimize::lbfgs`])
+/// or "lbfgs-laplacian" (L-BFGS preconditioned by the sheet's shifted
+/// graph Laplacian, [`crate::minimize::lbfgs_preconditioned`] with
+/// [`crate::sparse::LaplacianCholesky`] of the rest mesh's edges and
+/// [`PRECONDITIONER_SHIFT`], factored once per call); both L-BFGS on the
+/// total potential energy, elastic + tools + contacts, 20 correction
+/// pairs, steps capped at `max_step` per node. Stop when the largest force
+/// component is below `f_tol` (N) or after `max_iter` force evaluations;
+/// velocities are zeroed; `iterations` = force evaluations. A beam sheet is
+/// always relaxed by [`relax_beam`] (L-BFGS here does not move the
+/// rotations).
 pub fn relax_with(sim: &mut Simulation, method: &str, f_tol: f64, max_iter: usize, max_step: f64) -> FireResult {
-    if method != "lbfgs" || sim.beam.is_some() {
+    if !method.starts_with("lbfgs") || sim.beam.is_some() {
         return relax(sim, f_tol, max_iter);
     }
     let mut x = sim.x.clone();
@@ -358,7 +373,15 @@ pub fn relax_with(sim: &mut Simulation, method: &str, f_tol: f64, max_iter: usiz
         f_tol,
         max_iter,
     };
-    let r = lbfgs(&mut x, &mask, p, |xs, f| {
+    let chol = (method == "lbfgs-laplacian")
+        .then(|| crate::sparse::LaplacianCholesky::new(x.len(), &sim.topo.edges, &sim.x0, PRECONDITIONER_SHIFT));
+    let apply = |r: &mut [DVec3]| {
+        if let Some(c) = &chol {
+            c.solve(r)
+        }
+    };
+    let pc: Option<crate::minimize::Preconditioner> = if chol.is_some() { Some(&apply) } else { None };
+    let r = lbfgs_preconditioned(&mut x, &mask, p, pc, |xs, f| {
         sim.x.copy_from_slice(xs);
         sim.compute_forces();
         f.copy_from_slice(&sim.f);
@@ -590,10 +613,31 @@ mod tests {
             sim
         };
         let tol = 1e-7 * lat.hinge_constant / a;
-        let (mut s1, mut s2) = (make(), make());
+        let (mut s1, mut s2, mut s3) = (make(), make(), make());
         let r1 = relax(&mut s1, tol, 2_000_000);
         let r2 = relax_with(&mut s2, "lbfgs", tol, 2_000_000, 0.1 * a);
         assert!(r1.converged && r2.converged, "{r1:?} {r2:?}");
+        // The preconditioned L-BFGS: the same state in fewer evaluations.
+        let r3 = relax_with(&mut s3, "lbfgs-laplacian", tol, 2_000_000, 0.1 * a);
+        assert!(r3.converged, "{r3:?}");
+        let e3 = s3.energies.potential();
+        assert!(
+            (e3 - s2.energies.potential()).abs() < 1e-6 * e3,
+            "energies {e3} vs plain"
+        );
+        let dx3 =
+            s2.x.iter()
+                .zip(&s3.x)
+                .map(|(p, q)| (*p - *q).length())
+                .fold(0.0, f64::max);
+        assert!(dx3 < 1e-4 * a, "positions differ by {dx3}");
+        assert!(
+            r3.iterations < r2.iterations,
+            "preconditioned {} vs plain {} force evaluations",
+            r3.iterations,
+            r2.iterations
+        );
+        eprintln!("force evaluations: preconditioned L-BFGS {}", r3.iterations);
         let (e1, e2) = (s1.energies.potential(), s2.energies.potential());
         assert!((e1 - e2).abs() < 1e-6 * e1, "energies {e1} vs {e2}");
         let dx =

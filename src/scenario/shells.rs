@@ -69,6 +69,9 @@ pub struct ShellOptions {
     pub tolerance: f64,
     /// Quasi-static loading: largest number of force evaluations per step.
     pub max_evals: usize,
+    /// Quasi-static loading: the minimiser, one of
+    /// [`super::MINIMIZERS`] (see [`super::relax_with`]).
+    pub minimizer: String,
     /// Quasi-static loading: a line per relaxed step on stderr when no
     /// progress bar is shown (a log file, a pipe), so that a long run can
     /// be followed (the command line sets it; off in the library).
@@ -114,6 +117,7 @@ impl ShellOptions {
             loading: "dynamic".into(),
             tolerance: 1e-3,
             max_evals: 200_000,
+            minimizer: "lbfgs".into(),
             progress: false,
             state_file: None,
             ends: "lids".into(),
@@ -429,6 +433,13 @@ pub fn check(o: &ShellOptions) -> Result<(), ScenarioError> {
             if o.max_evals == 0 {
                 return input("--max-evals 0: must be at least 1");
             }
+            if !super::MINIMIZERS.contains(&o.minimizer.as_str()) {
+                return input(format!(
+                    "--minimizer {}: allowed are {}",
+                    o.minimizer,
+                    super::MINIMIZERS.join(", ")
+                ));
+            }
         }
         l => return input(format!("--loading {l}: allowed are dynamic, quasistatic")),
     }
@@ -711,7 +722,7 @@ pub fn run(
             super::set_protocol_time(&mut sim, t_new);
             let scale = gap(super::tools(&sim)) / gap_old;
             sim.x.iter_mut().for_each(|p| p.z = z_base + (p.z - z_base) * scale);
-            let r = super::relax_with(&mut sim, "lbfgs", o.tolerance * f_unit, o.max_evals, 0.25 * a);
+            let r = super::relax_with(&mut sim, &o.minimizer, o.tolerance * f_unit, o.max_evals, 0.25 * a);
             if !r.energy.is_finite() {
                 return Err(ScenarioError::Failed(format!(
                     "{} compression, quasi-static step {step}: the energy is not finite",
