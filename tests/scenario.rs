@@ -566,6 +566,14 @@ fn scenario_cli_writes_its_files_and_refuses_bad_input_with_status_2() {
             "tolerance",
         ),
         (
+            vec!["scenario", "box", "--loading", "quasistatic", "--minimizer", "newton"],
+            "allowed are lbfgs, lbfgs-laplacian, fire",
+        ),
+        (
+            vec!["scenario", "dcone", "--minimizer", "cg"],
+            "allowed are lbfgs, lbfgs-laplacian, fire",
+        ),
+        (
             vec!["scenario", "can", "--ends", "bonded"],
             "allowed are lids, clamped, hinged, glued",
         ),
