@@ -1313,3 +1313,28 @@ fn the_laplacian_preconditioned_lbfgs_finds_the_can_s_linear_equilibrium_in_fewe
         );
     }
 }
+
+#[test]
+fn the_ridge_relaxed_by_fire_and_by_both_lbfgs_stores_the_same_energy() {
+    let fire = ridge::run_quasi_static(50.0, &tiny_ridge()).unwrap().1;
+    for m in ["lbfgs", "lbfgs-laplacian"] {
+        let o = RidgeOptions {
+            minimizer: m.into(),
+            ..tiny_ridge()
+        };
+        let r = ridge::run_quasi_static(50.0, &o).unwrap().1;
+        // One equilibrium: the energies agree far inside the force
+        // tolerance's reach (measured within 10⁻⁵ at X/h = 50–300).
+        assert!(
+            (r.energy / fire.energy - 1.0).abs() < 1e-4,
+            "{m}: E = {} vs FIRE {}",
+            r.energy,
+            fire.energy
+        );
+        assert!((r.bending_over_stretching / fire.bending_over_stretching - 1.0).abs() < 1e-3);
+        eprintln!(
+            "{m}: {} force evaluations, FIRE {}",
+            r.force_evaluations, fire.force_evaluations
+        );
+    }
+}

@@ -413,21 +413,23 @@ pub struct QsState {
 }
 
 /// Quasi-static loading: set the protocol time to each of `times` in turn
-/// and relax ([`relax`]: FIRE on the positions of a Seung sheet, the
-/// dynamical FIRE on the positions and rotations of a beam sheet, whose
-/// plastic state is committed once per increment); `observe` sees the
+/// and relax by `method` ([`relax_with`]; "fire": [`relax`], FIRE on the
+/// positions of a Seung sheet; a beam sheet always by the dynamical FIRE on
+/// positions and rotations, its plastic state committed once per
+/// increment; L-BFGS steps capped at `max_step`); `observe` sees the
 /// relaxed simulation after each increment.
 pub fn quasi_static(
     sim: &mut Simulation,
     times: &[f64],
     f_tol: f64,
     max_iter: usize,
+    (method, max_step): (&str, f64),
     mut observe: impl FnMut(&Simulation, &QsState),
 ) -> Result<Vec<QsState>, ScenarioError> {
     let mut out = Vec::with_capacity(times.len());
     for &t in times {
         set_protocol_time(sim, t);
-        let r = relax(sim, f_tol, max_iter);
+        let r = relax_with(sim, method, f_tol, max_iter, max_step);
         if !r.energy.is_finite() {
             return Err(ScenarioError::Failed(format!(
                 "quasi-static step at t = {t:e} s: the energy is not finite"

@@ -57,6 +57,11 @@ pub struct RidgeOptions {
     /// increment.
     #[arg(long, default_value_t = 2_000_000)]
     pub max_evals: usize,
+    /// Quasi-static loading of a Seung sheet: the minimiser, fire, lbfgs or
+    /// lbfgs-laplacian (L-BFGS preconditioned by the sheet's graph
+    /// Laplacian); a beam sheet is always relaxed by the dynamical FIRE.
+    #[arg(long, default_value = "fire")]
+    pub minimizer: String,
     /// Dynamic loading: ramp time in bending times τ = X²/√(κ/ρh).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub ramp: f64,
@@ -97,6 +102,7 @@ impl Default for RidgeOptions {
             increments: 8,
             tolerance: 1e-5,
             max_evals: 2_000_000,
+            minimizer: "fire".into(),
             ramp: 1.0,
             damping: 20.0,
             clamp_columns: 2,
@@ -430,7 +436,8 @@ pub fn run_quasi_static(ratio: f64, o: &RidgeOptions) -> Result<(Ridge, RidgeRes
     let clock = std::time::Instant::now();
     let mut done = 0;
     let mut so_far = 0;
-    let states = super::quasi_static(&mut r.sim, &times, o.tolerance * f_unit, o.max_evals, |_, q| {
+    let method = (o.minimizer.as_str(), 0.25 * r.lat.lattice_constant);
+    let states = super::quasi_static(&mut r.sim, &times, o.tolerance * f_unit, o.max_evals, method, |_, q| {
         done += 1;
         so_far += q.iterations + 1;
         if !o.quiet {
@@ -554,6 +561,13 @@ pub fn check(o: &RidgeOptions) -> Result<(), ScenarioError> {
     }
     if o.max_evals == 0 {
         return input("--max-evals 0: must be at least 1");
+    }
+    if !super::MINIMIZERS.contains(&o.minimizer.as_str()) {
+        return input(format!(
+            "--minimizer {}: allowed are {}",
+            o.minimizer,
+            super::MINIMIZERS.join(", ")
+        ));
     }
     if o.increments == 0 {
         return input("--increments 0: must be at least 1");
