@@ -1324,7 +1324,7 @@ fn the_ridge_relaxed_by_fire_and_by_both_lbfgs_stores_the_same_energy() {
         };
         let r = ridge::run_quasi_static(50.0, &o).unwrap().1;
         // One equilibrium: the energies agree far inside the force
-        // tolerance's reach (measured within 10⁻⁵ at X/h = 50–300).
+        // tolerance's reach (E/κ measured equal to 5 digits at X/h = 50–200).
         assert!(
             (r.energy / fire.energy - 1.0).abs() < 1e-4,
             "{m}: E = {} vs FIRE {}",
