@@ -574,6 +574,10 @@ fn scenario_cli_writes_its_files_and_refuses_bad_input_with_status_2() {
             "allowed are lbfgs, lbfgs-laplacian, fire",
         ),
         (
+            vec!["scenario", "ridge", "--minimizer", "sd"],
+            "allowed are lbfgs, lbfgs-laplacian, fire",
+        ),
+        (
             vec!["scenario", "can", "--ends", "bonded"],
             "allowed are lids, clamped, hinged, glued",
         ),

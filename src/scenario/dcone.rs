@@ -228,13 +228,7 @@ pub fn check(o: &DconeOptions) -> Result<(), ScenarioError> {
     if !o.seed_azimuth.is_finite() {
         return input(format!("--seed-azimuth {}: must be finite", o.seed_azimuth));
     }
-    if !super::MINIMIZERS.contains(&o.minimizer.as_str()) {
-        return input(format!(
-            "--minimizer {}: allowed are {}",
-            o.minimizer,
-            super::MINIMIZERS.join(", ")
-        ));
-    }
+    super::check_minimizer(&o.minimizer)?;
     if o.max_evals < 10 {
         return input(format!("--max-evals {}: must be at least 10", o.max_evals));
     }

@@ -349,6 +349,15 @@ pub const PRECONDITIONER_SHIFT: f64 = 1e-2;
 /// The minimisers of [`relax_with`].
 pub const MINIMIZERS: [&str; 3] = ["lbfgs", "lbfgs-laplacian", "fire"];
 
+/// `--minimizer NAME`: one of [`MINIMIZERS`] (bad input otherwise).
+pub(crate) fn check_minimizer(name: &str) -> Result<(), ScenarioError> {
+    if MINIMIZERS.contains(&name) {
+        Ok(())
+    } else {
+        input(format!("--minimizer {name}: allowed are {}", MINIMIZERS.join(", ")))
+    }
+}
+
 /// Relax the sheet at the current protocol time to mechanical equilibrium
 /// by `method`: "fire" ([`relax`]), "lbfgs" ([`crate::minimize::lbfgs`])
 /// or "lbfgs-laplacian" (L-BFGS preconditioned by the sheet's shifted

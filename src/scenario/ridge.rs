@@ -562,13 +562,7 @@ pub fn check(o: &RidgeOptions) -> Result<(), ScenarioError> {
     if o.max_evals == 0 {
         return input("--max-evals 0: must be at least 1");
     }
-    if !super::MINIMIZERS.contains(&o.minimizer.as_str()) {
-        return input(format!(
-            "--minimizer {}: allowed are {}",
-            o.minimizer,
-            super::MINIMIZERS.join(", ")
-        ));
-    }
+    super::check_minimizer(&o.minimizer)?;
     if o.increments == 0 {
         return input("--increments 0: must be at least 1");
     }
