@@ -636,11 +636,14 @@ mod tests {
             (e3 - s2.energies.potential()).abs() < 1e-6 * e3,
             "energies {e3} vs plain"
         );
-        let dx3 =
-            s2.x.iter()
-                .zip(&s3.x)
+        // The largest distance between the two states' nodes.
+        let max_dx = |a: &Simulation, b: &Simulation| {
+            a.x.iter()
+                .zip(&b.x)
                 .map(|(p, q)| (*p - *q).length())
-                .fold(0.0, f64::max);
+                .fold(0.0, f64::max)
+        };
+        let dx3 = max_dx(&s2, &s3);
         assert!(dx3 < 1e-4 * a, "positions differ by {dx3}");
         assert!(
             r3.iterations < r2.iterations,
@@ -651,11 +654,7 @@ mod tests {
         eprintln!("force evaluations: preconditioned L-BFGS {}", r3.iterations);
         let (e1, e2) = (s1.energies.potential(), s2.energies.potential());
         assert!((e1 - e2).abs() < 1e-6 * e1, "energies {e1} vs {e2}");
-        let dx =
-            s1.x.iter()
-                .zip(&s2.x)
-                .map(|(p, q)| (*p - *q).length())
-                .fold(0.0, f64::max);
+        let dx = max_dx(&s1, &s2);
         assert!(dx < 1e-4 * a, "positions differ by {dx}");
         let f1 = tools(&s1).loads()[1].force.z;
         let f2 = tools(&s2).loads()[1].force.z;
