@@ -711,10 +711,10 @@ fn drive(
     let stops = &cfg.confinement;
     let r_stop = d.final_radius;
     let ck_every = cfg.output.checkpoint_interval.unwrap_or(d.snapshot_interval).max(1);
-    let progress = Progress::new(d.steps, opts.quiet);
+    let step0 = sim.step;
+    let progress = Progress::new(d.steps, step0, opts.quiet);
     let start = Instant::now();
     let status;
-    let step0 = sim.step;
     // The last state that passed the health checks, written as a snapshot
     // if the run blows up.
     let mut last_good = (sim.step, sim.time, sim.x.clone(), sim.v.clone());
@@ -864,11 +864,15 @@ fn write_summary(dir: &Path, s: &Summary) -> Result<(), RunError> {
     output::write_atomic(&p, text.as_bytes()).map_err(io(&p))
 }
 
-/// A progress bar of `total` steps on stderr, only when stderr is an
-/// interactive terminal (none in pipes, logs or tests).
-pub(crate) fn terminal_bar(total: u64) -> Option<indicatif::ProgressBar> {
+/// A progress bar of `total` steps, `done` of them made before (a resumed
+/// run), on stderr, only when stderr is an interactive terminal (none in
+/// pipes, logs or tests).
+pub(crate) fn terminal_bar(total: u64, done: u64) -> Option<indicatif::ProgressBar> {
     std::io::stderr().is_terminal().then(|| {
-        let b = indicatif::ProgressBar::new(total);
+        // A resumed run starts where it stopped, and its ETA counts only
+        // the steps made since.
+        let b = indicatif::ProgressBar::new(total).with_position(done);
+        b.reset_eta();
         b.set_style(
             indicatif::ProgressStyle::with_template("{bar:30} {percent:>3}% ETA {eta:>4} {msg}")
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
@@ -886,9 +890,9 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(total: u64, quiet: bool) -> Self {
+    fn new(total: u64, done: u64, quiet: bool) -> Self {
         let tty = std::io::stderr().is_terminal();
-        let bar = if quiet { None } else { terminal_bar(total) };
+        let bar = if quiet { None } else { terminal_bar(total, done) };
         Progress {
             bar,
             log: !quiet && !tty,

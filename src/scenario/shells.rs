@@ -248,6 +248,25 @@ struct QuasiStaticState<'a> {
 
 const STATE_MAGIC: &[u8; 8] = b"CRQSTAT1";
 
+/// Options added after state files were first written, with the value
+/// every earlier run had: a state file without the key was written with it.
+const ADDED_OPTIONS: [(&str, &str); 1] = [("minimizer", "lbfgs")];
+
+/// Whether a state file's options (JSON, `saved`) are this run's
+/// (`options`): equal as JSON objects once the [`ADDED_OPTIONS`] missing
+/// from `saved` are given their earlier value.
+fn same_options(saved: &str, options: &str) -> bool {
+    let (Ok(serde_json::Value::Object(mut saved)), Ok(serde_json::Value::Object(options))) =
+        (serde_json::from_str(saved), serde_json::from_str(options))
+    else {
+        return false;
+    };
+    for (key, value) in ADDED_OPTIONS {
+        saved.entry(key).or_insert_with(|| value.into());
+    }
+    saved == options
+}
+
 impl QuasiStaticState<'_> {
     /// Little-endian: magic, the options (JSON) with their length, the
     /// counts, then every number as f64 bits (exact).
@@ -293,7 +312,7 @@ impl QuasiStaticState<'_> {
         let u = |s: &[u8]| u64::from_le_bytes(s.try_into().unwrap());
         let len = u(take(8)?) as usize;
         let saved = std::str::from_utf8(take(len)?).map_err(|_| bad())?.to_string();
-        if saved != options {
+        if !same_options(&saved, options) {
             return Err(format!(
                 "it was written by a run with other options ({saved}); this run's are {options}"
             ));
@@ -696,7 +715,7 @@ pub fn run(
     }
     // A progress bar on an interactive terminal only (nothing in pipes,
     // logs or tests).
-    let bar = crate::run::terminal_bar(total_steps);
+    let bar = crate::run::terminal_bar(total_steps, first - 1);
     for step in first..=total_steps {
         steps = step;
         let (mut evals, mut residual, mut converged) = (0, f64::NAN, true);
@@ -1145,6 +1164,54 @@ pub fn command(
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    #[test]
+    fn a_state_file_from_before_an_option_existed_continues_with_its_earlier_value() {
+        let mut o = ShellOptions::can();
+        o.loading = "quasistatic".into();
+        let now = serde_json::to_string(&o).unwrap();
+        // The same options as written before `minimizer` existed.
+        let mut old: serde_json::Value = serde_json::from_str(&now).unwrap();
+        old.as_object_mut().unwrap().remove("minimizer");
+        let old = old.to_string();
+        assert!(same_options(&now, &now));
+        assert!(
+            same_options(&old, &now),
+            "an old state of a plain L-BFGS run is this run's"
+        );
+        o.minimizer = "lbfgs-laplacian".into();
+        let laplacian = serde_json::to_string(&o).unwrap();
+        assert!(
+            !same_options(&old, &laplacian),
+            "an old state was not written by the preconditioned minimiser"
+        );
+        o.minimizer = "lbfgs".into();
+        o.tolerance = 1e-4;
+        assert!(
+            !same_options(&old, &serde_json::to_string(&o).unwrap()),
+            "another option differs"
+        );
+        assert!(!same_options("not json", &now));
+        // Through the state file itself: written with the old options, read by this run.
+        let st = QuasiStaticState {
+            step: 3,
+            evals_total: 77,
+            work: 1.5,
+            dissipated: 0.25,
+            tool_books: [1.0, 2.0, 3.0],
+            x: Cow::Owned(vec![DVec3::new(1.0, 2.0, 3.0); 4]),
+            samples: Cow::Owned(Vec::new()),
+            snapshots: Cow::Owned(Vec::new()),
+        };
+        let bytes = st.to_bytes(&old);
+        let back = QuasiStaticState::from_bytes(&bytes, &now, 4).unwrap();
+        assert_eq!(
+            (back.step, back.evals_total, back.x[3]),
+            (3, 77, DVec3::new(1.0, 2.0, 3.0))
+        );
+        let err = QuasiStaticState::from_bytes(&bytes, &laplacian, 4).err().unwrap();
+        assert!(err.contains("other options"), "{err}");
+    }
 
     #[test]
     fn the_wall_pattern_finds_a_staggered_two_tier_mode_and_its_amplitude() {
