@@ -239,6 +239,9 @@ enum ScenarioCmd {
         /// Replace the files of a non-empty output folder.
         #[arg(long)]
         overwrite: bool,
+        /// Continue the stopped or killed run whose state (dcone_state.bin) the output folder holds.
+        #[arg(long)]
+        resume: bool,
     },
     /// Any closed or open shell from a mesh file (OBJ, STL, VTK, VTU; its shape is the rest shape)
     /// compressed along z between plates: F/(Yh²) vs ε.
@@ -320,7 +323,7 @@ struct ShellArgs {
     #[arg(long, default_value = "dynamic")]
     loading: String,
     /// Quasi-static: force tolerance of the relaxations, in units of K/a.
-    #[arg(long, default_value_t = 1e-3, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
     tolerance: f64,
     /// Quasi-static: largest number of force evaluations per step.
     #[arg(long, default_value_t = 200_000)]
@@ -444,7 +447,12 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
     use crumple::scenario::{self as sc, ScenarioError};
     let is_can = matches!(case, ScenarioCmd::Can { .. });
     let result = match case {
-        ScenarioCmd::Dcone { opts, out, overwrite } => sc::dcone::command(&opts, out.as_deref(), overwrite),
+        ScenarioCmd::Dcone {
+            opts,
+            out,
+            overwrite,
+            resume,
+        } => sc::dcone::command(&opts, out.as_deref(), overwrite, resume),
         ScenarioCmd::Plates {
             mesh,
             thickness,

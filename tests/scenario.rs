@@ -1211,6 +1211,50 @@ fn a_d_cone_or_ridge_that_stops_part_way_writes_what_converged_and_exits_with_st
     let stopped = json(part.join("dcone.json"))["stopped"].as_str().unwrap().to_string();
     assert!(stopped.contains("ε = 0.6"), "{stopped}");
     assert!(json(full.join("dcone.json"))["stopped"].is_null());
+    // The stopped run keeps its converged push depths; the complete one
+    // leaves no state behind.
+    assert!(err.contains("--resume"), "{err}");
+    assert!(part.join("dcone_state.bin").is_file() && !full.join("dcone_state.bin").exists());
+    // Its folder is refused without --resume, and --resume with another
+    // option than --max-evals is refused, both with exit 2.
+    let again = |extra: &[&str]| {
+        bin()
+            .args(dcone)
+            .args(["--tolerance", "1e-2"])
+            .args(extra)
+            .arg("-o")
+            .arg(&part)
+            .output()
+            .unwrap()
+    };
+    let o = again(&[]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--resume continues it"));
+    let o = bin()
+        .args(dcone)
+        .args(["--tolerance", "1e-3", "--resume", "-o"])
+        .arg(&part)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("other options"));
+    // --resume with the default limit: the third push depth converges and
+    // every file but the timings is the uninterrupted run's.
+    let o = again(&["--resume"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        csv_rows_without(&part.join("dcone.csv"), seconds),
+        csv_rows_without(&full.join("dcone.csv"), seconds)
+    );
+    for name in ["dcone_0000.vtu", "dcone_0001.vtu", "dcone_0002.vtu", "dcone.pvd"] {
+        assert_eq!(
+            std::fs::read(part.join(name)).unwrap(),
+            std::fs::read(full.join(name)).unwrap(),
+            "{name}"
+        );
+    }
+    assert!(json(part.join("dcone.json"))["stopped"].is_null());
+    assert!(!part.join("dcone_state.bin").exists());
     // The ridge: X/h = 10, then X/h = 40 with at most as many evaluations
     // per increment as the whole X/h = 10 ridge took.
     let first = tmp("stopped", "ridge_first");

@@ -98,6 +98,15 @@ pub struct DconeOptions {
     #[serde(skip)]
     #[arg(skip)]
     pub quiet: bool,
+    /// A file that holds the relaxed push depths after each one (their
+    /// measurements and positions), written atomically. If it exists when
+    /// the run starts, the run continues from it (its options must be
+    /// these, `max_evals` aside); `crumple scenario dcone -o DIR` keeps it
+    /// in DIR ([`STATE_FILE`]) while it runs, `--resume` continues. None:
+    /// nothing kept.
+    #[serde(skip)]
+    #[arg(skip)]
+    pub state_file: Option<std::path::PathBuf>,
 }
 
 impl Default for DconeOptions {
@@ -119,6 +128,7 @@ impl Default for DconeOptions {
             disc: "lattice".into(),
             elasticity: "lattice".into(),
             quiet: false,
+            state_file: None,
         }
     }
 }
@@ -180,6 +190,136 @@ pub struct DconeState {
     /// Wall-clock time of the relaxation (s).
     pub seconds: f64,
     pub converged: bool,
+}
+
+impl DconeState {
+    /// Every field as an f64 (counts are exact below 2⁵³), in declaration
+    /// order: the state file's row.
+    fn to_row(&self) -> [f64; 23] {
+        [
+            self.eps,
+            self.force,
+            self.force_scaled,
+            self.free_width,
+            self.fit_residual,
+            self.fit_excess,
+            self.arc_length,
+            self.width_at_fraction,
+            self.max_lift,
+            self.measure_radius,
+            self.inner_widths[0],
+            self.inner_widths[1],
+            self.folds as f64,
+            self.fold_azimuth,
+            self.fold_tilt,
+            self.fold_tilt_azimuth,
+            self.stretching,
+            self.bending,
+            self.self_contacts as f64,
+            self.contact_energy,
+            self.iterations as f64,
+            self.seconds,
+            f64::from(u8::from(self.converged)),
+        ]
+    }
+
+    fn from_row(r: &[f64; 23]) -> Self {
+        DconeState {
+            eps: r[0],
+            force: r[1],
+            force_scaled: r[2],
+            free_width: r[3],
+            fit_residual: r[4],
+            fit_excess: r[5],
+            arc_length: r[6],
+            width_at_fraction: r[7],
+            max_lift: r[8],
+            measure_radius: r[9],
+            inner_widths: [r[10], r[11]],
+            folds: r[12] as usize,
+            fold_azimuth: r[13],
+            fold_tilt: r[14],
+            fold_tilt_azimuth: r[15],
+            stretching: r[16],
+            bending: r[17],
+            self_contacts: r[18] as u64,
+            contact_energy: r[19],
+            iterations: r[20] as usize,
+            seconds: r[21],
+            converged: r[22] != 0.0,
+        }
+    }
+}
+
+/// The file in a d-cone run's output folder that holds its relaxed push
+/// depths while it runs ([`DconeOptions::state_file`]).
+pub const STATE_FILE: &str = "dcone_state.bin";
+const STATE_MAGIC: &[u8; 8] = b"CRDCONE1";
+/// Options that do not change the push depths a state holds: a push depth
+/// that does not converge ends the run, so a state holds converged ones
+/// only, whatever the limit of evaluations was (`--resume --max-evals N`
+/// continues a run that stopped at the limit).
+const FREE_OPTIONS: [&str; 1] = ["max_evals"];
+
+/// The state file's bytes (little-endian): magic, the options (JSON) with
+/// their length, the number of push depths and of nodes, then per push
+/// depth its [`DconeState::to_row`] and its positions, every number as f64
+/// bits (exact).
+fn state_to_bytes(options: &str, kept: &[(DconeState, Vec<DVec3>)]) -> Vec<u8> {
+    let mut b = STATE_MAGIC.to_vec();
+    let nodes = kept.first().map_or(0, |(_, x)| x.len());
+    for v in [options.len(), kept.len(), nodes] {
+        b.extend_from_slice(&(v as u64).to_le_bytes());
+    }
+    b.extend_from_slice(options.as_bytes());
+    for (s, x) in kept {
+        let row = s.to_row();
+        let numbers = row.iter().copied().chain(x.iter().flat_map(|p| p.to_array()));
+        numbers.for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
+    }
+    b
+}
+
+/// The push depths a state file holds, or why it cannot continue this run
+/// (`options`, `nodes`).
+fn state_from_bytes(b: &[u8], options: &str, nodes: usize) -> Result<Vec<(DconeState, Vec<DVec3>)>, String> {
+    let bad = || "not a d-cone state file of crumple (or truncated)".to_string();
+    let mut at = 0usize;
+    let mut take = |n: usize| -> Result<&[u8], String> {
+        let s = b.get(at..at + n).ok_or_else(bad)?;
+        at += n;
+        Ok(s)
+    };
+    if take(8)? != STATE_MAGIC {
+        return Err(bad());
+    }
+    let mut u = || -> Result<usize, String> { Ok(u64::from_le_bytes(take(8)?.try_into().unwrap()) as usize) };
+    let (len, k, n) = (u()?, u()?, u()?);
+    let saved = std::str::from_utf8(take(len)?).map_err(|_| bad())?.to_string();
+    if !super::same_options(&saved, options, &[], &FREE_OPTIONS) {
+        return Err(format!(
+            "it was written by a run with other options ({saved}); this run's are {options} (only --max-evals may differ)"
+        ));
+    }
+    if k > 0 && n != nodes {
+        return Err(format!("it holds {n} nodes, this sheet has {nodes}"));
+    }
+    let mut f = || -> Result<f64, String> { Ok(f64::from_le_bytes(take(8)?.try_into().unwrap())) };
+    let mut kept = Vec::with_capacity(k);
+    for _ in 0..k {
+        let mut row = [0.0; 23];
+        for v in row.iter_mut() {
+            *v = f()?;
+        }
+        let x = (0..n)
+            .map(|_| Ok(DVec3::new(f()?, f()?, f()?)))
+            .collect::<Result<Vec<DVec3>, String>>()?;
+        kept.push((DconeState::from_row(&row), x));
+    }
+    if at != b.len() {
+        return Err(bad());
+    }
+    Ok(kept)
 }
 
 /// A region of the rim counts as lifted where the sheet is higher above
@@ -730,7 +870,27 @@ pub fn run_until_failure(
     let mut out = Vec::new();
     let mut failure = None;
     let mut prev_eps = eps0;
-    for &eps in &o.eps {
+    // Continue from a state file, keep one.
+    let options = serde_json::to_string(o).expect("options serialise");
+    let mut kept: Vec<(DconeState, Vec<DVec3>)> = Vec::new();
+    if let Some(path) = o.state_file.as_ref().filter(|p| p.exists()) {
+        let cannot =
+            |e: String| ScenarioError::Input(format!("the state {} cannot continue this run: {e}", path.display()));
+        let bytes = std::fs::read(path).map_err(|e| cannot(e.to_string()))?;
+        kept = state_from_bytes(&bytes, &options, sim.nodes()).map_err(cannot)?;
+        if kept.len() > o.eps.len() || kept.iter().zip(&o.eps).any(|((s, _), &e)| s.eps != e) {
+            return Err(cannot("its push depths are not this run's".into()));
+        }
+        for (s, x) in &kept {
+            observe(s.eps, x, &triangles);
+            out.push(s.clone());
+        }
+        if let Some((s, x)) = kept.last() {
+            sim.x.copy_from_slice(x);
+            prev_eps = s.eps;
+        }
+    }
+    for &eps in &o.eps[out.len()..] {
         // Predictor: the small-ε d-cone is self-similar in ε, so the last
         // shape with its heights scaled is close to the next equilibrium.
         let scale = eps / prev_eps;
@@ -811,7 +971,7 @@ pub fn run_until_failure(
         let (fold_tilt, fold_tilt_azimuth) =
             steepest_generator(&sim.x0, &sim.x, push, tip, a, ((o.hub + 0.5) * a, r), 72);
         observe(eps, &sim.x, &triangles);
-        out.push(DconeState {
+        let state = DconeState {
             eps,
             force,
             force_scaled: force * r / kappa,
@@ -834,7 +994,17 @@ pub fn run_until_failure(
             iterations: q.iterations,
             seconds,
             converged: q.converged,
-        });
+        };
+        if let Some(path) = &o.state_file {
+            kept.push((state.clone(), sim.x.clone()));
+            crate::output::write_atomic(path, &state_to_bytes(&options, &kept)).map_err(|source| {
+                ScenarioError::Io {
+                    path: path.clone(),
+                    source,
+                }
+            })?;
+        }
+        out.push(state);
     }
     let nodes = sim.nodes();
     Ok((out, lat, nodes, failure))
@@ -949,9 +1119,30 @@ pub fn steepest_generator(
 }
 
 /// `crumple scenario dcone`.
-pub fn command(o: &DconeOptions, out: Option<&std::path::Path>, overwrite: bool) -> Result<String, ScenarioError> {
+pub fn command(
+    o: &DconeOptions,
+    out: Option<&std::path::Path>,
+    overwrite: bool,
+    resume: bool,
+) -> Result<String, ScenarioError> {
     check(o)?;
-    let mut sink = Sink::new(out, overwrite)?;
+    let state = out.map(|d| d.join(STATE_FILE));
+    super::check_state_file(
+        state.as_deref(),
+        resume,
+        overwrite,
+        "d-cone run",
+        "a d-cone run in its output folder (-o DIR)",
+    )?;
+    let mut sink = Sink::new(out, overwrite || resume)?;
+    if let (false, Some(p)) = (resume, &state) {
+        // --overwrite: start afresh.
+        let _ = std::fs::remove_file(p);
+    }
+    let o = &DconeOptions {
+        state_file: state.clone(),
+        ..o.clone()
+    };
     // One snapshot per push depth (ParaView: dcone.pvd, "time" = ε).
     let mut snaps: Vec<(f64, String, String)> = Vec::new();
     let (states, _lat, nodes, failure) = run_until_failure(o, |eps, x, tris| {
@@ -1157,20 +1348,83 @@ pub fn command(o: &DconeOptions, out: Option<&std::path::Path>, overwrite: bool)
     )?;
     t.push_str(&sink.footer());
     match failure {
-        None => Ok(t),
-        Some(why) => Err(super::stopped_part_way(
-            t,
-            why,
-            states.len(),
-            o.eps.len(),
-            "push depths",
-        )),
+        None => {
+            if let Some(p) = &state {
+                // And the temporary of an atomic write a kill interrupted.
+                let _ = std::fs::remove_file(p);
+                let _ = std::fs::remove_file(p.with_file_name(format!(".{STATE_FILE}.tmp")));
+            }
+            Ok(t)
+        }
+        Some(why) => {
+            // The state stays: `--resume` (with a larger --max-evals)
+            // continues from the last push depth that converged.
+            let why = match &state {
+                Some(p) => format!(
+                    "{why}; {} keeps the converged ones: the same command with --resume (and a larger --max-evals) continues",
+                    p.display()
+                ),
+                None => why,
+            };
+            Err(super::stopped_part_way(
+                t,
+                why,
+                states.len(),
+                o.eps.len(),
+                "push depths",
+            ))
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_d_cone_state_file_round_trips_and_refuses_what_is_not_this_run() {
+        let o = DconeOptions::default();
+        let options = serde_json::to_string(&o).unwrap();
+        // The counts (folds, contacts, evaluations) are whole, `converged` 1.
+        let row: [f64; 23] = std::array::from_fn(|i| match i {
+            12 | 18 | 20 => (i * 1000) as f64,
+            22 => 1.0,
+            _ => 0.1 * i as f64 + 1e-17,
+        });
+        let mut row_nan = row;
+        row_nan[10] = f64::NAN;
+        let x = vec![DVec3::new(1.0, -2.0, 1e-300); 3];
+        let kept = vec![
+            (DconeState::from_row(&row), x.clone()),
+            (DconeState::from_row(&row_nan), x.clone()),
+        ];
+        let b = state_to_bytes(&options, &kept);
+        let back = state_from_bytes(&b, &options, 3).unwrap();
+        assert_eq!(back.len(), 2);
+        assert_eq!(back[0].0.to_row().map(f64::to_bits), row.map(f64::to_bits));
+        assert_eq!(back[1].0.to_row().map(f64::to_bits), row_nan.map(f64::to_bits));
+        assert_eq!(back[1].1, x);
+        // A larger limit of evaluations continues; another option does not.
+        let more = serde_json::to_string(&DconeOptions {
+            max_evals: 10,
+            ..o.clone()
+        })
+        .unwrap();
+        assert!(state_from_bytes(&b, &more, 3).is_ok());
+        let other = serde_json::to_string(&DconeOptions { tolerance: 1e-3, ..o }).unwrap();
+        assert!(state_from_bytes(&b, &other, 3).unwrap_err().contains("other options"));
+        assert!(state_from_bytes(&b, &options, 4).unwrap_err().contains("3 nodes"));
+        for cut in [0, 7, 20, b.len() - 1] {
+            assert!(
+                state_from_bytes(&b[..cut], &options, 3)
+                    .unwrap_err()
+                    .contains("truncated")
+            );
+        }
+        let mut longer = b.clone();
+        longer.push(0);
+        assert!(state_from_bytes(&longer, &options, 3).is_err());
+    }
 
     #[test]
     fn the_command_line_defaults_are_the_options_defaults() {

@@ -87,6 +87,56 @@ pub(crate) fn positive(name: &str, v: f64) -> Result<f64, ScenarioError> {
 
 pub use crate::output::Sink;
 
+/// Whether a state file's options (JSON, `saved`) are this run's
+/// (`options`): equal as JSON objects once the options in `added` that
+/// `saved` lacks (options added after such files were first written) are
+/// given the value every earlier run had, and with the keys in `free`
+/// (options that do not change what the state holds) left out of both.
+pub(crate) fn same_options(saved: &str, options: &str, added: &[(&str, &str)], free: &[&str]) -> bool {
+    let (Ok(serde_json::Value::Object(mut saved)), Ok(serde_json::Value::Object(mut options))) =
+        (serde_json::from_str(saved), serde_json::from_str(options))
+    else {
+        return false;
+    };
+    for (key, value) in added {
+        saved.entry(*key).or_insert_with(|| (*value).into());
+    }
+    for key in free {
+        saved.remove(*key);
+        options.remove(*key);
+    }
+    saved == options
+}
+
+/// Refuse a state file in the output folder that the command would
+/// neither continue nor replace, and `--resume` without one. `state`: the
+/// file a run with these options keeps (None: it keeps none; `none_why`
+/// says what `--resume` needs then); `what`: the kind of run, for the
+/// messages.
+pub(crate) fn check_state_file(
+    state: Option<&std::path::Path>,
+    resume: bool,
+    overwrite: bool,
+    what: &str,
+    none_why: &str,
+) -> Result<(), ScenarioError> {
+    let name = |p: &std::path::Path| p.file_name().unwrap_or_default().to_string_lossy().into_owned();
+    let dir = |p: &std::path::Path| p.parent().map(|d| d.display().to_string()).unwrap_or_default();
+    match state {
+        None if resume => input(format!("--resume continues {none_why}")),
+        Some(p) if resume && !p.exists() => input(format!(
+            "--resume: {} holds no state of a stopped run ({})",
+            dir(p),
+            name(p)
+        )),
+        Some(p) if p.exists() && !resume && !overwrite => input(format!(
+            "{} holds the state of a stopped {what}: --resume continues it, --overwrite starts afresh",
+            dir(p)
+        )),
+        _ => Ok(()),
+    }
+}
+
 impl From<crate::output::SinkError> for ScenarioError {
     fn from(e: crate::output::SinkError) -> Self {
         match e {

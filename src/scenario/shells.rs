@@ -115,7 +115,7 @@ impl ShellOptions {
             thickness: None,
             load: None,
             loading: "dynamic".into(),
-            tolerance: 1e-3,
+            tolerance: 1e-4,
             max_evals: 200_000,
             minimizer: "lbfgs".into(),
             progress: false,
@@ -252,19 +252,9 @@ const STATE_MAGIC: &[u8; 8] = b"CRQSTAT1";
 /// every earlier run had: a state file without the key was written with it.
 const ADDED_OPTIONS: [(&str, &str); 1] = [("minimizer", "lbfgs")];
 
-/// Whether a state file's options (JSON, `saved`) are this run's
-/// (`options`): equal as JSON objects once the [`ADDED_OPTIONS`] missing
-/// from `saved` are given their earlier value.
+/// Whether a state file's options are this run's ([`super::same_options`]).
 fn same_options(saved: &str, options: &str) -> bool {
-    let (Ok(serde_json::Value::Object(mut saved)), Ok(serde_json::Value::Object(options))) =
-        (serde_json::from_str(saved), serde_json::from_str(options))
-    else {
-        return false;
-    };
-    for (key, value) in ADDED_OPTIONS {
-        saved.entry(key).or_insert_with(|| value.into());
-    }
-    saved == options
+    super::same_options(saved, options, &ADDED_OPTIONS, &[])
 }
 
 impl QuasiStaticState<'_> {
@@ -1027,26 +1017,13 @@ pub fn command(
 ) -> Result<String, ScenarioError> {
     check(o)?;
     let state = out.filter(|_| o.loading == "quasistatic").map(|d| d.join(STATE_FILE));
-    match &state {
-        None if resume => {
-            return input(
-                "--resume continues a quasi-static run (--loading quasistatic) in its output folder (-o DIR)",
-            );
-        }
-        Some(p) if resume && !p.exists() => {
-            return input(format!(
-                "--resume: {} holds no state of a stopped run ({STATE_FILE})",
-                p.parent().unwrap().display()
-            ));
-        }
-        Some(p) if p.exists() && !resume && !overwrite => {
-            return input(format!(
-                "{} holds the state of a stopped quasi-static run: --resume continues it, --overwrite starts afresh",
-                p.parent().unwrap().display()
-            ));
-        }
-        _ => {}
-    }
+    super::check_state_file(
+        state.as_deref(),
+        resume,
+        overwrite,
+        "quasi-static run",
+        "a quasi-static run (--loading quasistatic) in its output folder (-o DIR)",
+    )?;
     let mut sink = Sink::new(out, overwrite || resume)?;
     if let (false, Some(p)) = (resume, &state) {
         // --overwrite: start afresh.
@@ -1186,7 +1163,7 @@ mod tests {
             "an old state was not written by the preconditioned minimiser"
         );
         o.minimizer = "lbfgs".into();
-        o.tolerance = 1e-4;
+        o.tolerance = 1e-5;
         assert!(
             !same_options(&old, &serde_json::to_string(&o).unwrap()),
             "another option differs"
