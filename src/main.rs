@@ -228,6 +228,9 @@ enum ScenarioCmd {
         /// Replace the files of a non-empty output folder.
         #[arg(long)]
         overwrite: bool,
+        /// Continue the stopped or killed run whose state (ridge_state.toml) the output folder holds.
+        #[arg(long)]
+        resume: bool,
     },
     /// D-cone (seed 001 §4): sheet on a rim pushed at its centre; force, free region 2s_c, folds.
     Dcone {
@@ -509,7 +512,12 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
             sc::shells::command(&o, a.out.as_deref(), a.overwrite, a.resume)
         }
 
-        ScenarioCmd::Ridge { opts, out, overwrite } => sc::ridge::command(&opts, out.as_deref(), overwrite),
+        ScenarioCmd::Ridge {
+            opts,
+            out,
+            overwrite,
+            resume,
+        } => sc::ridge::command(&opts, out.as_deref(), overwrite, resume),
     };
     match result {
         Ok(text) => {

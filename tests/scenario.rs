@@ -638,7 +638,7 @@ fn ridge_command_fits_the_energy_exponent_of_e_over_kappa() {
         nodes: 12,
         ..RidgeOptions::default()
     };
-    let text = ridge::command(&o, None, false).unwrap();
+    let text = ridge::command(&o, None, false, false).unwrap();
     let line = text.lines().find(|l| l.starts_with("energy exponent")).unwrap();
     let slope: f64 = line
         .split('=')
@@ -1298,6 +1298,29 @@ fn a_d_cone_or_ridge_that_stops_part_way_writes_what_converged_and_exits_with_st
             .unwrap()
             .contains("X/h = 40")
     );
+    // The converged ridge is kept; --resume (with the default limit)
+    // takes it from the state, runs X/h = 40 and leaves no state behind.
+    assert!(err.contains("--resume"), "{err}");
+    assert!(part.join("ridge_state.toml").is_file() && !first.join("ridge_state.toml").exists());
+    let o = bin()
+        .args([
+            "scenario", "ridge", "--ratios", "10,40", "--nodes", "12", "--resume", "-o",
+        ])
+        .arg(&part)
+        .output()
+        .unwrap();
+    let (out, err) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{out}\n{err}");
+    assert!(out.contains("resumed: X/h = 10 taken from ridge_state.toml"), "{out}");
+    let rows = csv_rows_without(&part.join("ridge.csv"), None);
+    assert_eq!(rows.len(), 2, "{rows:?}");
+    assert_eq!(rows[..1], csv_rows_without(&first.join("ridge.csv"), None)[..]);
+    assert_eq!(
+        std::fs::read(part.join("ridge_xh10.vtu")).unwrap(),
+        std::fs::read(first.join("ridge_xh10.vtu")).unwrap()
+    );
+    assert!(part.join("ridge_xh40.vtu").is_file() && !part.join("ridge_state.toml").exists());
+    assert!(json(part.join("ridge.json"))["stopped"].is_null());
     // A first ridge that fails is an error with nothing to report.
     let none = tmp("stopped", "ridge_none");
     let o = bin()

@@ -115,7 +115,7 @@ impl Default for RidgeOptions {
 }
 
 /// The result for one ridge length.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct RidgeResult {
     pub x_over_h: f64,
     pub nodes: usize,
@@ -595,17 +595,94 @@ pub fn check(o: &RidgeOptions) -> Result<(), ScenarioError> {
 }
 
 /// `crumple scenario ridge`: the runs, the table, the fit, the files.
-pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool) -> Result<String, ScenarioError> {
+/// The file in a ridge run's output folder that holds its finished
+/// ridges while it runs: [`RidgeState`] as TOML (which keeps NaN, and
+/// every f64 to the bit).
+pub const STATE_FILE: &str = "ridge_state.toml";
+
+/// What a ridge run keeps after each finished ridge length.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct RidgeState {
+    /// The run's options (JSON).
+    options: String,
+    ridges: Vec<DoneRidge>,
+}
+
+/// One finished ridge length: its results (quasi-static and/or dynamic)
+/// and, quasi-statically, its focusing curve and snapshot.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+struct DoneRidge {
+    ratio: f64,
+    results: Vec<RidgeResult>,
+    curve: Option<Vec<(f64, f64)>>,
+    snapshot: Option<String>,
+}
+
+/// Options that do not change the ridges a state holds: a ridge that does
+/// not converge ends the run, so a state holds converged ridges only.
+const FREE_OPTIONS: [&str; 1] = ["max_evals"];
+
+/// The finished ridges of the state file `path`, or why it cannot
+/// continue this run (`options`: this run's, JSON).
+fn read_state(path: &std::path::Path, o: &RidgeOptions, options: &str) -> Result<Vec<DoneRidge>, ScenarioError> {
+    let cannot =
+        |e: String| ScenarioError::Input(format!("the state {} cannot continue this run: {e}", path.display()));
+    let text = std::fs::read_to_string(path).map_err(|e| cannot(e.to_string()))?;
+    let st: RidgeState =
+        toml::from_str(&text).map_err(|e| cannot(format!("not a ridge state file of crumple ({e})")))?;
+    if !super::same_options(&st.options, options, &[], &FREE_OPTIONS) {
+        return Err(cannot(format!(
+            "it was written by a run with other options ({}); this run's are {options} (only --max-evals may differ)",
+            st.options
+        )));
+    }
+    if st.ridges.len() > o.ratios.len() || st.ridges.iter().zip(&o.ratios).any(|(r, &x)| r.ratio != x) {
+        return Err(cannot("its ridge lengths are not this run's".into()));
+    }
+    Ok(st.ridges)
+}
+
+pub fn command(
+    o: &RidgeOptions,
+    out: Option<&std::path::Path>,
+    overwrite: bool,
+    resume: bool,
+) -> Result<String, ScenarioError> {
     check(o)?;
-    let mut sink = Sink::new(out, overwrite)?;
+    let state = out.map(|d| d.join(STATE_FILE));
+    super::check_state_file(
+        state.as_deref(),
+        resume,
+        overwrite,
+        "ridge run",
+        "a ridge run in its output folder (-o DIR)",
+    )?;
+    let mut sink = Sink::new(out, overwrite || resume)?;
+    let options = serde_json::to_string(o).expect("options serialise");
+    let mut kept = match &state {
+        Some(p) if resume => read_state(p, o, &options)?,
+        Some(p) => {
+            // --overwrite: start afresh.
+            let _ = std::fs::remove_file(p);
+            Vec::new()
+        }
+        None => Vec::new(),
+    };
     let mut results = Vec::new();
     let mut curves = Vec::new();
     let mut snapshots = Vec::new();
+    for r in &kept {
+        results.extend(r.results.iter().cloned());
+        curves.extend(r.curve.clone().map(|c| (r.ratio, c)));
+        snapshots.extend(r.snapshot.clone().map(|c| (r.ratio, c)));
+    }
     // A ridge that does not converge ends the run; the ridges before it
     // are written and reported all the same (exit status 3).
     let mut failure = None;
-    let mut done = 0;
-    for &ratio in &o.ratios {
+    let resumed: Vec<f64> = kept.iter().map(|r| r.ratio).collect();
+    let mut done = kept.len();
+    for &ratio in &o.ratios[done..] {
+        let (n_results, n_curves) = (results.len(), curves.len());
         let ridge = (|| {
             if o.loading != "dynamic" {
                 let (r, res) = run_quasi_static(ratio, o)?;
@@ -620,7 +697,27 @@ pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool)
             Ok(())
         })();
         match ridge {
-            Ok(()) => done += 1,
+            Ok(()) => {
+                done += 1;
+                if let Some(p) = &state {
+                    kept.push(DoneRidge {
+                        ratio,
+                        results: results[n_results..].to_vec(),
+                        curve: curves.get(n_curves).map(|c| c.1.clone()),
+                        snapshot: snapshots.get(n_curves).map(|c| c.1.clone()),
+                    });
+                    let st = RidgeState {
+                        options: options.clone(),
+                        ridges: std::mem::take(&mut kept),
+                    };
+                    let text = toml::to_string(&st).expect("ridge state serialises");
+                    kept = st.ridges;
+                    crate::output::write_atomic(p, text.as_bytes()).map_err(|source| ScenarioError::Io {
+                        path: p.clone(),
+                        source,
+                    })?;
+                }
+            }
             Err(ScenarioError::Failed(why)) if done > 0 => {
                 failure = Some(why);
                 break;
@@ -640,6 +737,14 @@ pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool)
             None => String::new(),
         }
     );
+    if !resumed.is_empty() {
+        let list: Vec<String> = resumed.iter().map(|x| x.to_string()).collect();
+        let _ = writeln!(
+            t,
+            "resumed: X/h = {} taken from {STATE_FILE}, the rest run now",
+            list.join(", ")
+        );
+    }
     let _ = writeln!(
         t,
         "{:>7} {:>11} {:>12} {:>10} {:>7} {:>9} {:>9} {:>9} {:>9}",
@@ -769,7 +874,88 @@ pub fn command(o: &RidgeOptions, out: Option<&std::path::Path>, overwrite: bool)
     sink.write("ridge.json", serde_json::to_string_pretty(&summary).unwrap().as_bytes())?;
     t.push_str(&sink.footer());
     match failure {
-        None => Ok(t),
-        Some(why) => Err(super::stopped_part_way(t, why, done, o.ratios.len(), "ridges")),
+        None => {
+            if let Some(p) = &state {
+                // And the temporary of an atomic write a kill interrupted.
+                let _ = std::fs::remove_file(p);
+                let _ = std::fs::remove_file(p.with_file_name(format!(".{STATE_FILE}.tmp")));
+            }
+            Ok(t)
+        }
+        Some(why) => {
+            // The state stays: `--resume` (with a larger --max-evals)
+            // continues with the ridge that stopped.
+            let why = match &state {
+                Some(p) => format!(
+                    "{why}; {} keeps the converged ones: the same command with --resume (and a larger --max-evals) continues",
+                    p.display()
+                ),
+                None => why,
+            };
+            Err(super::stopped_part_way(t, why, done, o.ratios.len(), "ridges"))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_ridge_state_file_keeps_every_number_to_the_bit_and_refuses_another_run() {
+        let o = RidgeOptions {
+            ratios: vec![10.0, 20.0],
+            nodes: 8,
+            ..RidgeOptions::default()
+        };
+        let (r, res) = run_quasi_static(10.0, &o).unwrap();
+        let mut odd = res.clone();
+        // What a dynamic row or an awkward value would carry.
+        odd.focusing_slope = f64::NAN;
+        odd.sag = 0.1 + 0.2;
+        odd.energy_over_kappa = f64::MIN_POSITIVE;
+        let options = serde_json::to_string(&o).unwrap();
+        let st = RidgeState {
+            options: options.clone(),
+            ridges: vec![DoneRidge {
+                ratio: 10.0,
+                results: vec![res, odd],
+                curve: Some(r.focusing().curve),
+                snapshot: Some(r.snapshot()),
+            }],
+        };
+        let dir = std::env::temp_dir().join(format!("crumple_ridge_state_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(STATE_FILE);
+        std::fs::write(&p, toml::to_string(&st).unwrap()).unwrap();
+        let back = read_state(&p, &o, &options).unwrap();
+        assert_eq!(back.len(), 1);
+        let (a, b) = (&st.ridges[0], &back[0]);
+        // Debug prints every f64 in its shortest exact form (and NaN).
+        assert_eq!(format!("{:?}", a.results), format!("{:?}", b.results));
+        assert_eq!(a.curve, b.curve);
+        assert_eq!(a.snapshot, b.snapshot);
+        // --max-evals may differ; other options and ridge lengths may not.
+        let more = RidgeOptions {
+            max_evals: o.max_evals * 2,
+            ..o.clone()
+        };
+        assert!(read_state(&p, &more, &serde_json::to_string(&more).unwrap()).is_ok());
+        let other = RidgeOptions { nodes: 10, ..o.clone() };
+        let e = read_state(&p, &other, &serde_json::to_string(&other).unwrap()).unwrap_err();
+        assert!(e.to_string().contains("other options"), "{e}");
+        let fewer = RidgeOptions {
+            ratios: vec![20.0],
+            ..o.clone()
+        };
+        let e = read_state(&p, &fewer, &serde_json::to_string(&fewer).unwrap()).unwrap_err();
+        assert!(
+            e.to_string().contains("ridge lengths") || e.to_string().contains("other options"),
+            "{e}"
+        );
+        std::fs::write(&p, "not a state").unwrap();
+        let e = read_state(&p, &o, &options).unwrap_err();
+        assert!(e.to_string().contains("not a ridge state file"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
