@@ -1526,21 +1526,37 @@ impl Config {
             // worst node, a corner of one triangle (d = 2, m/6).
             let bound = |topo: &crate::topology::Topology, x0: &[glam::DVec3], areas: &[f64]| {
                 let masses: Vec<f64> = areas.iter().map(|&area| rho * h * area).collect();
-                let (stretch, hinge): (Vec<f64>, Vec<f64>) = if continuum {
+                // With the element bounds of the membrane and of the
+                // bending where they are tighter (`setup::parts_frequency_bound`).
+                let (stretch, stretch_elem, hinge, hinge_elem) = if continuum {
                     let membrane = crate::forces::membrane::Membrane::new(topo, x0, 2.0 * k / 3f64.sqrt(), poisson);
                     let plate = crate::forces::plate::PlateBending::new(topo, x0, kappa, poisson);
                     let kh_plate = plate.node_hinge_constants(topo.nodes);
                     (
                         membrane.node_stiffness(topo.nodes),
+                        Some(membrane.element_frequency_bound(&masses)),
                         kh_plate.iter().map(|&p| kh.max(p)).collect(),
+                        plate.element_frequency_bound(x0, kh, &masses),
                     )
                 } else {
+                    let hinges: Vec<_> = (0..topo.hinges.len())
+                        .map(|h| crate::forces::rest_hinges::single_hinge(h, kh))
+                        .collect();
                     (
                         (0..topo.nodes).map(|i| k * topo.degree(i) as f64).collect(),
+                        None,
                         vec![kh; topo.nodes],
+                        crate::forces::rest_hinges::hinge_elements_frequency_bound(&topo.hinges, x0, &hinges, &masses),
                     )
                 };
-                crate::setup::node_frequency_bound(topo, x0, &masses, &stretch, &hinge, kc_node + kw)
+                crate::setup::parts_frequency_bound(
+                    topo,
+                    x0,
+                    &masses,
+                    (&stretch, stretch_elem),
+                    (&hinge, hinge_elem),
+                    kc_node + kw,
+                )
             };
             let w2 = match (&sheet_mesh, &lattice_sheet) {
                 (Some(sm), _) => bound(
@@ -1558,24 +1574,43 @@ impl Config {
             // block-Gershgorin bound on the mesh itself.
             // Plate bending: its largest effective hinge constant in
             // place of K (the hinge bound's form).
-            let (stretch, kh_eff) = match (&sheet_mesh, continuum) {
-                (Some(sm), true) => {
+            // Each part the smaller of its row bound and its element bound
+            // (every node at min_mass), plus the contacts and walls (as in
+            // `setup::parts_frequency_bound`).
+            let (stretch, kh_eff, mem_elem, bend_elem) = match &sheet_mesh {
+                Some(sm) => {
                     let topo = crate::topology::Topology::build(sm.x0.len(), &sm.triangles).expect("checked");
-                    let membrane =
-                        crate::forces::membrane::Membrane::new(&topo, &sm.x0, 2.0 * k / 3f64.sqrt(), poisson);
-                    let plate = crate::forces::plate::PlateBending::new(&topo, &sm.x0, kappa, poisson);
-                    (
-                        membrane.max_node_stiffness(sm.x0.len()),
-                        kh.max(plate.max_hinge_constant()),
-                    )
+                    let masses = vec![min_mass; sm.x0.len()];
+                    if continuum {
+                        let membrane =
+                            crate::forces::membrane::Membrane::new(&topo, &sm.x0, 2.0 * k / 3f64.sqrt(), poisson);
+                        let plate = crate::forces::plate::PlateBending::new(&topo, &sm.x0, kappa, poisson);
+                        (
+                            membrane.max_node_stiffness(sm.x0.len()),
+                            kh.max(plate.max_hinge_constant()),
+                            Some(membrane.element_frequency_bound(&masses)),
+                            plate.element_frequency_bound(&sm.x0, kh, &masses),
+                        )
+                    } else {
+                        let hinges: Vec<_> = (0..topo.hinges.len())
+                            .map(|h| crate::forces::rest_hinges::single_hinge(h, kh))
+                            .collect();
+                        let bend = crate::forces::rest_hinges::hinge_elements_frequency_bound(
+                            &topo.hinges,
+                            &sm.x0,
+                            &hinges,
+                            &masses,
+                        );
+                        (6.0 * k * deg, kh, None, bend)
+                    }
                 }
-                _ => (6.0 * k * deg, kh),
+                None => (6.0 * k * deg, kh, None, None),
             };
-            (
-                ((stretch + hinge_stiffness_bound(kh_eff, deg, m.min_edge) + kc_node + kw) / min_mass).sqrt(),
-                0.0,
-                kappa,
-            )
+            let min_some = |a: f64, b: Option<f64>| b.map_or(a, |b| a.min(b));
+            let w2 = min_some(stretch / min_mass, mem_elem)
+                + min_some(hinge_stiffness_bound(kh_eff, deg, m.min_edge) / min_mass, bend_elem)
+                + (kc_node + kw) / min_mass;
+            (w2.sqrt(), 0.0, kappa)
         } else {
             (
                 ((6.0 * k + hinge_stiffness_bound(kh, 1.0, a) + kc_node + kw) / min_mass).sqrt(),

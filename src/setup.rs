@@ -141,6 +141,35 @@ pub fn node_frequency_bound(
         .fold(0.0, f64::max)
 }
 
+/// The time-step bound on ω² (1/s²) of [`node_frequency_bound`], or, where
+/// smaller, the sum of the parts' own bounds (each given as its node
+/// shares and its element bound) (Weyl: the largest eigenvalue
+/// of a sum is at most the sum of the largest eigenvalues): the in-plane
+/// part as the smaller of its row sums max S_i/m_i and `stretch_elem`, the
+/// bending part as the smaller of its hinge bound and `hinge_elem` (the
+/// element bounds of [`crate::forces::membrane::Membrane::element_frequency_bound`]
+/// and [`crate::forces::rest_hinges::hinge_elements_frequency_bound`], None
+/// where there is none), and `extra`, the contacts and walls, over the
+/// lightest node. Either way every part is bounded, so the result is
+/// above the largest eigenvalue of the mass-weighted rest stiffness.
+pub fn parts_frequency_bound(
+    topo: &Topology,
+    x0: &[DVec3],
+    masses: &[f64],
+    (stretch, stretch_elem): (&[f64], Option<f64>),
+    (hinge, hinge_elem): (&[f64], Option<f64>),
+    extra: f64,
+) -> f64 {
+    let n = topo.nodes;
+    let whole = node_frequency_bound(topo, x0, masses, stretch, hinge, extra);
+    let zeros = vec![0.0; n];
+    let rows = node_frequency_bound(topo, x0, masses, stretch, &zeros, 0.0);
+    let hinges = node_frequency_bound(topo, x0, masses, &zeros, hinge, 0.0);
+    let lightest = masses.iter().copied().fold(f64::INFINITY, f64::min);
+    let min_some = |a: f64, b: Option<f64>| b.map_or(a, |b| a.min(b));
+    whole.min(min_some(rows, stretch_elem) + min_some(hinges, hinge_elem) + extra / lightest)
+}
+
 pub fn build(cfg: &Config, d: &Derived) -> Simulation {
     let (x0, triangles) = sheet(cfg, d);
     let topo = Topology::build(x0.len(), &triangles).expect("validated mesh");

@@ -843,13 +843,17 @@ fn the_time_step_bound_of_lumped_masses_covers_the_sheet_s_fastest_mode_node_by_
                 bound / uniform_bound < 2.0 + 1e-9,
                 "{bound:e} vs uniform {uniform_bound:e}"
             );
-            assert!(bound / exact < 1.7, "{name}: {bound:e} vs {exact:e}");
+            // The hinges' element bound (`setup::parts_frequency_bound`):
+            // 1.39 where the node rows alone gave 1.59.
+            assert!(bound / exact < 1.5, "{name}: {bound:e} vs {exact:e}");
         } else if name == "spiral, springs and hinges" {
-            assert!(bound / exact < 3.0, "{name}: {bound:e} vs {exact:e}");
+            // 1.62 (the node rows alone: 2.44).
+            assert!(bound / exact < 1.8, "{name}: {bound:e} vs {exact:e}");
         } else {
-            // The membrane's bound is its Gershgorin row sum (the springs'
-            // 6k is the lattice's exact maximum): looser.
-            assert!(bound / exact < 6.0, "{name}: {bound:e} vs {exact:e}");
+            // The membrane's and the plate's element bounds: 1.95 (the
+            // Gershgorin row sums and the largest hinge constant over the
+            // shortest edge: 5.10).
+            assert!(bound / exact < 2.2, "{name}: {bound:e} vs {exact:e}");
         }
     }
     let _ = std::fs::remove_dir_all(d);

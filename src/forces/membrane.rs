@@ -148,38 +148,15 @@ impl Membrane {
     /// the Gershgorin bound of its share, [`Self::max_node_stiffness`] per
     /// node (for a time step with per-node masses).
     pub fn node_stiffness(&self, nodes: usize) -> Vec<f64> {
-        let (l, m) = (self.lambda, self.mu);
-        // Plane-stress C in Voigt form (engineering shear).
-        let c = [[l + 2.0 * m, l, 0.0], [l, l + 2.0 * m, 0.0], [0.0, 0.0, m]];
         let mut rows = vec![0.0f64; nodes];
         for (t, tri) in self.tris.iter().enumerate() {
-            // Shape-function gradients from D⁻¹: ∇N₂ = (p, q), ∇N₃ = (0, s),
-            // ∇N₁ = −∇N₂ − ∇N₃; B maps the six in-plane displacements to
-            // (ε₁₁, ε₂₂, 2ε₁₂).
-            let [p, q, s] = self.dinv[t];
-            let g = [(-p, -q - s), (p, q), (0.0, s)];
-            let mut b = [[0.0f64; 6]; 3];
-            for (k, &(gx, gy)) in g.iter().enumerate() {
-                b[0][2 * k] = gx;
-                b[1][2 * k + 1] = gy;
-                b[2][2 * k] = gy;
-                b[2][2 * k + 1] = gx;
-            }
-            let kel = |r: usize, col: usize| -> f64 {
-                let mut v = 0.0;
-                for (i, ci) in c.iter().enumerate() {
-                    for (j, cij) in ci.iter().enumerate() {
-                        v += b[i][r] * cij * b[j][col];
-                    }
-                }
-                self.rest_area[t] * v
-            };
+            let kel = self.element_stiffness(t);
             for (i, &node) in tri.iter().enumerate() {
                 let mut sum = 0.0;
                 for j in 0..3 {
                     let fro = (0..2)
                         .flat_map(|a| (0..2).map(move |bb| (a, bb)))
-                        .map(|(a, bb)| kel(2 * i + a, 2 * j + bb).powi(2))
+                        .map(|(a, bb)| kel[2 * i + a][2 * j + bb].powi(2))
                         .sum::<f64>()
                         .sqrt();
                     sum += fro;
@@ -189,6 +166,130 @@ impl Membrane {
         }
         rows
     }
+
+    /// Plane-stress C (N/m) in Voigt form (engineering shear).
+    fn plane_stress(&self) -> [[f64; 3]; 3] {
+        let (l, m) = (self.lambda, self.mu);
+        [[l + 2.0 * m, l, 0.0], [l, l + 2.0 * m, 0.0], [0.0, 0.0, m]]
+    }
+
+    /// B of triangle t: the map of its six in-plane nodal displacements
+    /// (in the frame of D) to (ε₁₁, ε₂₂, 2ε₁₂). Shape-function gradients
+    /// from D⁻¹: ∇N₂ = (p, q), ∇N₃ = (0, s), ∇N₁ = −∇N₂ − ∇N₃.
+    fn strain_matrix(&self, t: usize) -> [[f64; 6]; 3] {
+        let [p, q, s] = self.dinv[t];
+        let g = [(-p, -q - s), (p, q), (0.0, s)];
+        let mut b = [[0.0f64; 6]; 3];
+        for (k, &(gx, gy)) in g.iter().enumerate() {
+            b[0][2 * k] = gx;
+            b[1][2 * k + 1] = gy;
+            b[2][2 * k] = gy;
+            b[2][2 * k + 1] = gx;
+        }
+        b
+    }
+
+    /// The in-plane rest stiffness A₀ Bᵀ C B (N/m) of triangle t.
+    fn element_stiffness(&self, t: usize) -> [[f64; 6]; 6] {
+        let (b, c) = (self.strain_matrix(t), self.plane_stress());
+        let mut k = [[0.0f64; 6]; 6];
+        for (r, row) in k.iter_mut().enumerate() {
+            for (col, v) in row.iter_mut().enumerate() {
+                let mut sum = 0.0;
+                for (i, ci) in c.iter().enumerate() {
+                    for (j, cij) in ci.iter().enumerate() {
+                        sum += b[i][r] * cij * b[j][col];
+                    }
+                }
+                *v = self.rest_area[t] * sum;
+            }
+        }
+        k
+    }
+
+    /// The element (Irons–Treharne) bound on the largest eigenvalue of
+    /// M⁻¹K, K the membrane's rest stiffness, M the node masses `masses`
+    /// (kg): ω² ≤ max over triangles of the largest eigenvalue of
+    /// M_t⁻¹ K_t, where node i's mass is shared among its triangles in
+    /// proportion to their rest areas (m_i A_t / Σ A; a lumped mass
+    /// ρ h Σ A/3 gives each triangle ρ h A_t/3). It holds because the
+    /// Rayleigh quotient uᵀKu / uᵀMu = Σ_t u_tᵀK_t u_t / Σ_t u_tᵀM_t u_t
+    /// is at most the largest of the per-triangle quotients. With
+    /// K_t = A_t Bᵀ C B the eigenvalue is A_t times the largest of the
+    /// 3×3 symmetric Lᵀ (B M_t⁻¹ Bᵀ) L, C = L Lᵀ. Unlike the row sums it
+    /// does not add up the blocks of a node's neighbours (on an
+    /// equilateral mesh with ν = 1/3 it is 12 (λ + μ)h/(ρ h a²)).
+    pub fn element_frequency_bound(&self, masses: &[f64]) -> f64 {
+        // Node k's share of triangle t: the trace of t's diagonal block of
+        // k over the sum of those traces.
+        let diag: Vec<[f64; 3]> = (0..self.tris.len())
+            .map(|t| {
+                let k = self.element_stiffness(t);
+                [0, 1, 2].map(|i| k[2 * i][2 * i] + k[2 * i + 1][2 * i + 1])
+            })
+            .collect();
+        let mut total = vec![0.0f64; masses.len()];
+        for (tri, d) in self.tris.iter().zip(&diag) {
+            for (&v, dv) in tri.iter().zip(d) {
+                total[v as usize] += dv;
+            }
+        }
+        let c = self.plane_stress();
+        // Cholesky of C: [[a, 0, 0], [b, d, 0], [0, 0, e]].
+        let a = c[0][0].sqrt();
+        let b = c[1][0] / a;
+        let d = (c[1][1] - b * b).sqrt();
+        let e = c[2][2].sqrt();
+        let l = [[a, 0.0, 0.0], [b, d, 0.0], [0.0, 0.0, e]];
+        let mut worst = 0.0f64;
+        for (t, tri) in self.tris.iter().enumerate() {
+            let bm = self.strain_matrix(t);
+            let inv_m: [f64; 3] = [0, 1, 2].map(|k| {
+                let v = tri[k] as usize;
+                total[v] / (masses[v] * diag[t][k])
+            });
+            // G = B M_t⁻¹ Bᵀ.
+            let mut g = [[0.0f64; 3]; 3];
+            for (r, gr) in g.iter_mut().enumerate() {
+                for (s, v) in gr.iter_mut().enumerate() {
+                    *v = (0..6).map(|dof| bm[r][dof] * inv_m[dof / 2] * bm[s][dof]).sum();
+                }
+            }
+            // S = Lᵀ G L.
+            let mut sm = [[0.0f64; 3]; 3];
+            for (r, sr) in sm.iter_mut().enumerate() {
+                for (s, v) in sr.iter_mut().enumerate() {
+                    let mut sum = 0.0;
+                    for (i, gi) in g.iter().enumerate() {
+                        for (j, gij) in gi.iter().enumerate() {
+                            sum += l[i][r] * gij * l[j][s];
+                        }
+                    }
+                    *v = sum;
+                }
+            }
+            worst = worst.max(self.rest_area[t] * symmetric3_largest_eigenvalue(sm));
+        }
+        worst
+    }
+}
+
+/// The largest eigenvalue of a symmetric 3×3 matrix (the trigonometric
+/// solution of its characteristic cubic).
+pub fn symmetric3_largest_eigenvalue(a: [[f64; 3]; 3]) -> f64 {
+    let p1 = a[0][1].powi(2) + a[0][2].powi(2) + a[1][2].powi(2);
+    let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
+    let p2 = (a[0][0] - q).powi(2) + (a[1][1] - q).powi(2) + (a[2][2] - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    if p == 0.0 {
+        return q;
+    }
+    let bm = |i: usize, j: usize| (a[i][j] - if i == j { q } else { 0.0 }) / p;
+    let det = bm(0, 0) * (bm(1, 1) * bm(2, 2) - bm(1, 2) * bm(2, 1))
+        - bm(0, 1) * (bm(1, 0) * bm(2, 2) - bm(1, 2) * bm(2, 0))
+        + bm(0, 2) * (bm(1, 0) * bm(2, 1) - bm(1, 1) * bm(2, 0));
+    let phi = (0.5 * det).clamp(-1.0, 1.0).acos() / 3.0;
+    q + 2.0 * p * phi.cos()
 }
 
 impl ForceTerm for Membrane {
@@ -456,6 +557,89 @@ pub(crate) mod tests {
         assert!((mem.add_forces(&x, &mut f) - got).abs() < 1e-12 * got);
     }
 
+    /// The largest eigenvalue of M⁻¹K at the rest shape `x0` (masses
+    /// `masses`): power iteration on M^-½ K M^-½, K v from central
+    /// differences of the forces; the Rayleigh quotient.
+    pub(crate) fn largest_eigenvalue(
+        terms: &mut [&mut dyn ForceTerm],
+        x0: &[DVec3],
+        masses: &[f64],
+        iterations: usize,
+    ) -> f64 {
+        let n = x0.len();
+        let root_inv: Vec<f64> = masses.iter().map(|m| 1.0 / m.sqrt()).collect();
+        let mut v: Vec<DVec3> = (0..n)
+            .map(|i| {
+                DVec3::new(
+                    keyed_uniform(7, 0, i as u64),
+                    keyed_uniform(7, 1, i as u64),
+                    keyed_uniform(7, 2, i as u64),
+                )
+            })
+            .collect();
+        let mut lam = 0.0;
+        for _ in 0..iterations {
+            let norm = v.iter().map(|p| p.length_squared()).sum::<f64>().sqrt();
+            v.iter_mut().for_each(|p| *p /= norm);
+            let u: Vec<DVec3> = v.iter().zip(&root_inv).map(|(p, r)| *p * *r).collect();
+            let d = 1e-7 / u.iter().map(|p| p.length()).fold(0.0, f64::max);
+            let (mut fp, mut fm) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+            let xp: Vec<DVec3> = x0.iter().zip(&u).map(|(a, b)| *a + *b * d).collect();
+            let xm: Vec<DVec3> = x0.iter().zip(&u).map(|(a, b)| *a - *b * d).collect();
+            for t in terms.iter_mut() {
+                t.add_forces(&xp, &mut fp);
+                t.add_forces(&xm, &mut fm);
+            }
+            let kv: Vec<DVec3> = (0..n).map(|i| -(fp[i] - fm[i]) / (2.0 * d) * root_inv[i]).collect();
+            lam = kv.iter().zip(&v).map(|(a, b)| a.dot(*b)).sum::<f64>();
+            v = kv;
+        }
+        lam
+    }
+
+    #[test]
+    fn the_largest_eigenvalue_of_a_symmetric_3x3_is_the_characteristic_cubic_s_root() {
+        // diag(1, 4, 2) turned by a rotation: 4; a double root; a multiple
+        // of the identity.
+        let r = glam::DMat3::from_euler(glam::EulerRot::XYZ, 0.3, -1.1, 0.7);
+        let a = r * glam::DMat3::from_diagonal(DVec3::new(1.0, 4.0, 2.0)) * r.transpose();
+        let rows = |m: glam::DMat3| [0, 1, 2].map(|i| [0, 1, 2].map(|j| m.col(j)[i]));
+        assert!((symmetric3_largest_eigenvalue(rows(a)) - 4.0).abs() < 1e-12);
+        let b = r * glam::DMat3::from_diagonal(DVec3::new(3.0, 3.0, -2.0)) * r.transpose();
+        assert!((symmetric3_largest_eigenvalue(rows(b)) - 3.0).abs() < 1e-12);
+        assert_eq!(symmetric3_largest_eigenvalue(rows(glam::DMat3::IDENTITY * 2.5)), 2.5);
+    }
+
+    #[test]
+    fn the_element_bound_of_one_triangle_is_its_largest_eigenvalue() {
+        // One element: the Irons bound is exact. An equilateral triangle
+        // of side a with masses m: 4 A (λ + μ)/(a² m); an obtuse one with
+        // unequal masses against power iteration.
+        let (yh, nu, a) = (1.0e3, 1.0 / 3.0, 0.1);
+        let eq = vec![
+            DVec3::ZERO,
+            DVec3::new(a, 0.0, 0.0),
+            DVec3::new(0.5 * a, 0.5 * 3f64.sqrt() * a, 0.0),
+        ];
+        let topo = Topology::build(3, &[[0, 1, 2]]).unwrap();
+        let mut m = Membrane::new(&topo, &eq, yh, nu);
+        let want = 4.0 * (3f64.sqrt() / 4.0 * a * a) * (m.lambda + m.mu) / (a * a * 2.0);
+        let got = m.element_frequency_bound(&[2.0; 3]);
+        assert!((got / want - 1.0).abs() < 1e-12, "{got} vs {want}");
+        let exact = largest_eigenvalue(&mut [&mut m], &eq, &[2.0; 3], 400);
+        assert!((got / exact - 1.0).abs() < 1e-5, "{got} vs {exact}");
+        let obtuse = vec![
+            DVec3::ZERO,
+            DVec3::new(a, 0.0, 0.0),
+            DVec3::new(1.4 * a, 0.3 * a, 0.1 * a),
+        ];
+        let mut m = Membrane::new(&topo, &obtuse, yh, nu);
+        let masses = [1.0, 3.0, 0.5];
+        let got = m.element_frequency_bound(&masses);
+        let exact = largest_eigenvalue(&mut [&mut m], &obtuse, &masses, 2000);
+        assert!((got / exact - 1.0).abs() < 1e-5, "{got} vs {exact}");
+    }
+
     #[test]
     fn the_stiffness_bound_is_above_the_largest_eigenvalue_and_within_a_few_times_of_it() {
         for (topo, x0) in [right_triangle_grid(6, 0.1), jittered_lattice(0.3, 1.5)] {
@@ -490,6 +674,36 @@ pub(crate) mod tests {
             assert!(
                 lam > 0.0 && bound >= lam && bound < 4.0 * lam,
                 "bound {bound} vs λ_max {lam}"
+            );
+            // The element bound: above the largest eigenvalue and within 2×
+            // of it, with unit masses and with masses ∝ the nodes' areas
+            // (lumped). (The time step takes the smaller of it and the row
+            // sums: on the jittered lattice with unit masses the row sums
+            // are the tighter.)
+            let ones = vec![1.0; n];
+            let elem = m.element_frequency_bound(&ones);
+            let exact = largest_eigenvalue(&mut [&mut m], &x0, &ones, 300);
+            assert!((exact / lam - 1.0).abs() < 1e-6, "{exact} vs {lam}");
+            assert!(elem >= lam && elem < 2.0 * lam, "element bound {elem} vs λ_max {lam}");
+            let areas = crate::setup::node_areas(&x0, &topo.triangles);
+            let lumped = m.element_frequency_bound(&areas);
+            let exact = largest_eigenvalue(&mut [&mut m], &x0, &areas, 1000);
+            let rows = m
+                .node_stiffness(n)
+                .iter()
+                .zip(&areas)
+                .map(|(s, a)| s / a)
+                .fold(0.0, f64::max);
+            assert!(
+                lumped >= exact && lumped < 2.0 * exact && rows >= exact,
+                "lumped: element bound {lumped} vs λ_max {exact}, rows {rows}"
+            );
+            println!(
+                "element bound / λ_max = {:.3} (unit masses), {:.3} (lumped); row sums {:.3}, {:.3}",
+                elem / lam,
+                lumped / exact,
+                bound / lam,
+                rows / exact
             );
         }
     }

@@ -258,6 +258,34 @@ impl PlateBending {
         })
     }
 
+    /// The element (Irons–Treharne) bound on the largest eigenvalue of
+    /// M⁻¹K (1/s²), K the rest stiffness of this plate together with its
+    /// boundary hinges (constant `kh` times [`boundary_hinge_weights`], as
+    /// [`super::continuum_terms_of`] builds them), M the node masses
+    /// `masses` (kg), at the rest shape `x0`. At rest each tensor triangle
+    /// stiffens as Jᵀ H_T J (J: the rest gradients of its three hinge
+    /// angles) and each boundary hinge as w K ∇θ∇θᵀ; node k's mass is
+    /// shared among these elements in proportion to the trace of their
+    /// diagonal block of k, and the bound is the largest element
+    /// eigenvalue, that of the 3×3 Lᵀ G L (H = L Lᵀ, G = J M_e⁻¹ Jᵀ). None
+    /// if an H_T is not positive definite.
+    pub fn element_frequency_bound(&self, x0: &[DVec3], kh: f64, masses: &[f64]) -> Option<f64> {
+        let mut elements: Vec<super::rest_hinges::HingeElement> = self
+            .tri_hinges
+            .iter()
+            .zip(&self.h)
+            .map(|(hs, &[h11, h12, h13, h22, h23, h33])| {
+                (hs.to_vec(), [[h11, h12, h13], [h12, h22, h23], [h13, h23, h33]])
+            })
+            .collect();
+        for (h, w) in boundary_hinge_weights(self).into_iter().enumerate() {
+            if w > 0.0 {
+                elements.push(super::rest_hinges::single_hinge(h, w * kh));
+            }
+        }
+        super::rest_hinges::hinge_elements_frequency_bound(&self.hinges, x0, &elements, masses)
+    }
+
     /// Number of triangles with a curvature tensor.
     pub fn tensor_triangles(&self) -> usize {
         self.tri_hinges.len()
@@ -623,6 +651,47 @@ mod tests {
         let top = ev[n - 1];
         assert!(ev[..3].iter().all(|v| v.abs() < 1e-6 * top), "{ev:?}");
         assert!(ev[3] > 1e-3 * top, "a soft mode: {ev:?}");
+    }
+
+    #[test]
+    fn the_bending_element_bound_covers_the_fastest_bending_mode_and_is_the_lattice_s_64k_over_a_squared() {
+        use crate::forces::membrane::tests::largest_eigenvalue;
+        use crate::forces::rest_hinges::{hinge_elements_frequency_bound, single_hinge};
+        // The lattice's hinges with equal masses: 64 K/(a² m), the bound
+        // of setup::hinge_stiffness_bound, at the interior.
+        let (topo, x0) = lattice();
+        let (k, m) = (2.0, 3.0);
+        let elements: Vec<_> = (0..topo.hinges.len()).map(|h| single_hinge(h, k)).collect();
+        let b = hinge_elements_frequency_bound(&topo.hinges, &x0, &elements, &vec![m; x0.len()]).unwrap();
+        let want = crate::setup::hinge_stiffness_bound(k, 1.0, 0.1) / m;
+        assert!((b / want - 1.0).abs() < 1e-9, "{b} vs {want}");
+        // The plate and its boundary hinges on irregular meshes, with
+        // masses ∝ the nodes' areas: above the largest eigenvalue of the
+        // mass-weighted rest stiffness, and within 2× of it where the
+        // largest hinge constant over the shortest edge gives up to 9×.
+        for (name, (topo, x0)) in meshes() {
+            let (kappa, kh) = (1.0, 2.0 / 3f64.sqrt());
+            let mut plate = PlateBending::new(&topo, &x0, kappa, 1.0 / 3.0);
+            let mut hinges = RestHinges::with_weights(&topo, &x0, kh, boundary_hinge_weights(&plate));
+            let masses = crate::setup::node_areas(&x0, &topo.triangles);
+            let bound = plate.element_frequency_bound(&x0, kh, &masses).unwrap();
+            let exact = largest_eigenvalue(&mut [&mut plate, &mut hinges], &x0, &masses, 3000);
+            let constants = plate.node_hinge_constants(x0.len());
+            let old = crate::setup::node_frequency_bound(
+                &topo,
+                &x0,
+                &masses,
+                &vec![0.0; x0.len()],
+                &constants.iter().map(|c| c.max(kh)).collect::<Vec<_>>(),
+                0.0,
+            );
+            println!(
+                "{name}: element bound / λ_max = {:.3}, the hinge bound's {:.3}",
+                bound / exact,
+                old / exact
+            );
+            assert!(bound >= exact && bound < 2.0 * exact, "{name}: {bound} vs {exact}");
+        }
     }
 
     /// Eigenvalues of a symmetric matrix (cyclic Jacobi rotations).

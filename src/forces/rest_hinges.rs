@@ -96,6 +96,140 @@ pub fn angle(x1: DVec3, x2: DVec3, x3: DVec3, x4: DVec3) -> f64 {
     ua.cross(ub).dot(e.normalize()).atan2(ua.dot(ub))
 }
 
+/// A bending element for [`hinge_elements_frequency_bound`]: up to three
+/// hinges (indices into the hinge list) and the symmetric matrix H (J) of
+/// its rest energy ½ Δθᵀ H Δθ (the upper-left block of their count).
+pub type HingeElement = (Vec<u32>, [[f64; 3]; 3]);
+
+/// A single hinge of constant `k` (J) as a [`HingeElement`].
+pub fn single_hinge(h: usize, k: f64) -> HingeElement {
+    let mut m = [[0.0; 3]; 3];
+    m[0][0] = k;
+    (vec![h as u32], m)
+}
+
+/// The element (Irons–Treharne) bound on the largest eigenvalue of M⁻¹K
+/// (1/s²) of bending elements at the rest shape `x0`, M the node masses
+/// `masses` (kg). At rest an element stiffens as Jᵀ H J, J the rest
+/// gradients of its hinge angles. Node k's mass is shared among the
+/// elements in proportion to the trace of their diagonal block of k;
+/// the Rayleigh quotient of the whole is then at most the largest of the
+/// elements', each the largest eigenvalue of the (at most 3×3) Lᵀ G L,
+/// H = L Lᵀ, G = J M_e⁻¹ Jᵀ. None if an element's H is not positive
+/// definite. On the equilateral lattice of hinges K with equal masses m
+/// it is 64 K/(a² m), the hinge bound of [`crate::setup::hinge_stiffness_bound`].
+pub fn hinge_elements_frequency_bound(
+    hinges: &[[u32; 4]],
+    x0: &[DVec3],
+    elements: &[HingeElement],
+    masses: &[f64],
+) -> Option<f64> {
+    let grad: Vec<[DVec3; 4]> = hinges
+        .iter()
+        .map(|h| {
+            let [a, b, c, d] = h.map(|i| x0[i as usize]);
+            angle_gradient(a, b, c, d)
+        })
+        .collect();
+    // Each element's nodes with the gradients of its hinges there.
+    let stencil = |hs: &[u32]| -> Vec<(u32, [DVec3; 3])> {
+        let mut out: Vec<(u32, [DVec3; 3])> = Vec::new();
+        for (a, &h) in hs.iter().enumerate() {
+            for (slot, &node) in hinges[h as usize].iter().enumerate() {
+                let g = grad[h as usize][slot];
+                match out.iter_mut().find(|(n, _)| *n == node) {
+                    Some((_, gs)) => gs[a] += g,
+                    None => {
+                        let mut gs = [DVec3::ZERO; 3];
+                        gs[a] = g;
+                        out.push((node, gs));
+                    }
+                }
+            }
+        }
+        out
+    };
+    let block_trace = |gs: &[DVec3; 3], hm: &[[f64; 3]; 3], n: usize| -> f64 {
+        let mut t = 0.0;
+        for a in 0..n {
+            for b in 0..n {
+                t += hm[a][b] * gs[a].dot(gs[b]);
+            }
+        }
+        t
+    };
+    let stencils: Vec<Vec<(u32, [DVec3; 3])>> = elements.iter().map(|(hs, _)| stencil(hs)).collect();
+    let mut total = vec![0.0f64; masses.len()];
+    for ((hs, hm), st) in elements.iter().zip(&stencils) {
+        for (node, gs) in st {
+            total[*node as usize] += block_trace(gs, hm, hs.len());
+        }
+    }
+    let mut worst = 0.0f64;
+    for ((hs, hm), st) in elements.iter().zip(&stencils) {
+        let n = hs.len();
+        // G = J M_e⁻¹ Jᵀ with 1/m_k^e = total_k / (m_k d_k^e).
+        let mut g = [[0.0f64; 3]; 3];
+        for (node, gs) in st {
+            let d = block_trace(gs, hm, n);
+            if d <= 0.0 {
+                continue;
+            }
+            let inv = total[*node as usize] / (masses[*node as usize] * d);
+            for a in 0..n {
+                for b in 0..n {
+                    g[a][b] += gs[a].dot(gs[b]) * inv;
+                }
+            }
+        }
+        let lam = if n == 1 {
+            hm[0][0] * g[0][0]
+        } else {
+            // Pad to 3×3 (an element of two hinges gets a unit third row).
+            let mut hp = *hm;
+            for (i, row) in hp.iter_mut().enumerate().skip(n) {
+                row[i] = 1.0;
+            }
+            let l = cholesky3(&hp)?;
+            let mut sm = [[0.0f64; 3]; 3];
+            for (r, sr) in sm.iter_mut().enumerate() {
+                for (c, v) in sr.iter_mut().enumerate() {
+                    let mut sum = 0.0;
+                    for (i, gi) in g.iter().enumerate() {
+                        for (j, gij) in gi.iter().enumerate() {
+                            sum += l[i][r] * gij * l[j][c];
+                        }
+                    }
+                    *v = sum;
+                }
+            }
+            super::membrane::symmetric3_largest_eigenvalue(sm)
+        };
+        worst = worst.max(lam);
+    }
+    Some(worst)
+}
+
+/// The lower-triangular L with L Lᵀ = m, None unless m is positive
+/// definite.
+fn cholesky3(m: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
+    let mut l = [[0.0f64; 3]; 3];
+    for i in 0..3 {
+        for j in 0..=i {
+            let s = m[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
+            if i == j {
+                if s.is_nan() || s <= 0.0 {
+                    return None;
+                }
+                l[i][i] = s.sqrt();
+            } else {
+                l[i][j] = s / l[j][j];
+            }
+        }
+    }
+    Some(l)
+}
+
 /// The signed dihedral angle of every hinge of `topo` at `x0`, in topology
 /// order.
 pub fn rest_angles(topo: &Topology, x0: &[DVec3]) -> Vec<f64> {

@@ -244,7 +244,19 @@ impl ContinuumSheet {
         let plate = crate::forces::plate::PlateBending::new(topo, x0, kappa, nu);
         let kh = lat.hinge_constant.max(plate.max_hinge_constant());
         let (deg, shortest) = degree_and_shortest_edge(topo, x0);
-        let stiffness = membrane.max_node_stiffness(x0.len()) + crate::setup::hinge_stiffness_bound(kh, deg, shortest);
+        // Each part the smaller of its row bound and its element bound
+        // (as `setup::parts_frequency_bound`), as a stiffness over the
+        // node mass.
+        let m = lat.node_mass;
+        let masses = vec![m; x0.len()];
+        let stretch = membrane
+            .max_node_stiffness(x0.len())
+            .min(m * membrane.element_frequency_bound(&masses));
+        let hinge_rows = crate::setup::hinge_stiffness_bound(kh, deg, shortest);
+        let bend = plate
+            .element_frequency_bound(x0, lat.hinge_constant, &masses)
+            .map_or(hinge_rows, |b| hinge_rows.min(m * b));
+        let stiffness = stretch + bend;
         let terms = crate::forces::continuum_terms_of(topo, x0, membrane, plate, lat.hinge_constant);
         ContinuumSheet { terms, stiffness }
     }
