@@ -279,6 +279,9 @@ enum ScenarioCmd {
         /// Replace the files of a non-empty output folder.
         #[arg(long)]
         overwrite: bool,
+        /// Continue the stopped or killed run whose state (dynamic_state.bin) the output folder holds.
+        #[arg(long)]
+        resume: bool,
     },
     /// Closed can between plates (thesis appendix A): F/(Yh²) vs ε, peak vs 3.85 (classical).
     Can {
@@ -343,7 +346,7 @@ struct ShellArgs {
     /// Replace the files of a non-empty output folder.
     #[arg(long)]
     overwrite: bool,
-    /// Quasi-static: continue the stopped run whose state the output folder holds.
+    /// Continue the stopped or killed run whose state the output folder holds (quasistatic_state.bin or dynamic_state.bin).
     #[arg(long)]
     resume: bool,
 }
@@ -467,6 +470,7 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
             elasticity,
             out,
             overwrite,
+            resume,
         } => sc::shells::command(
             &sc::shells::ShellOptions {
                 kind: "mesh".into(),
@@ -483,7 +487,7 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
             },
             out.as_deref(),
             overwrite,
-            false,
+            resume,
         ),
         ScenarioCmd::Can { args: a } | ScenarioCmd::Box { args: a } => {
             let d = if is_can {

@@ -1083,7 +1083,7 @@ fn a_killed_quasi_static_can_resumes_from_its_state_file_to_the_same_bits() {
     );
     // Refused (exit 2, the state kept): the folder without --resume; other
     // options; --resume where there is nothing to resume, or for a
-    // dynamic run.
+    // dynamic run (whose state is another file).
     let state = std::fs::read(cut.join(shells::STATE_FILE)).unwrap();
     let refused: [(Vec<&str>, &std::path::Path, &str); 4] = [
         (args.to_vec(), &cut, "--resume continues it"),
@@ -1094,9 +1094,10 @@ fn a_killed_quasi_static_can_resumes_from_its_state_file_to_the_same_bits() {
         ),
         ([&args[..], &["--resume"]].concat(), &full, "holds no state"),
         (
+            // A dynamic run keeps its own state file: none here.
             ["--threads", "1", "scenario", "can", "--size", "25", "--resume"].to_vec(),
             &cut,
-            "--loading quasistatic",
+            "holds no state",
         ),
     ];
     for (a, out, needle) in refused {
@@ -1119,6 +1120,86 @@ fn a_killed_quasi_static_can_resumes_from_its_state_file_to_the_same_bits() {
         .collect();
     names.sort();
     assert_eq!(names.len(), 11, "{names:?}");
+    for n in names {
+        assert!(
+            std::fs::read(full.join(&n)).unwrap() == std::fs::read(cut.join(&n)).unwrap(),
+            "{n:?} differs after the resume"
+        );
+    }
+    let _ = std::fs::remove_dir_all(d);
+}
+
+#[test]
+fn a_killed_dynamic_can_resumes_from_its_state_file_to_the_same_bits() {
+    // R/h = 10, compressed dynamically to ε = 0.06 in 60 samples (a state
+    // every third). Killed (SIGKILL) half-way through the uninterrupted
+    // run's wall time, once a state is kept; `--resume` continues to every
+    // output file of the uninterrupted run, bit for bit (velocities,
+    // contacts, the plates' drives and work books, samples, snapshots and
+    // wall maps), and removes the state.
+    let d = tmp("scenario", "resume_dynamic");
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let args = [
+        "--threads",
+        "1",
+        "scenario",
+        "can",
+        "--size",
+        "10",
+        "--strain",
+        "0.06",
+        "--samples",
+        "60",
+    ];
+    let (full, cut) = (d.join("full"), d.join("cut"));
+    let t0 = std::time::Instant::now();
+    let r = bin().args(args).arg("-o").arg(&full).output().unwrap();
+    let wall = t0.elapsed();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(
+        !full.join(shells::DYNAMIC_STATE_FILE).exists(),
+        "the state is removed at the end"
+    );
+    let mut child = bin().args(args).arg("-o").arg(&cut).spawn().unwrap();
+    let t0 = std::time::Instant::now();
+    while !(cut.join(shells::DYNAMIC_STATE_FILE).exists() && t0.elapsed() > wall / 2) {
+        assert!(t0.elapsed().as_secs() < 300, "no state kept");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let left: Vec<_> = std::fs::read_dir(&cut)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| !n.to_string_lossy().starts_with('.'))
+        .collect();
+    assert_eq!(
+        left,
+        vec![std::ffi::OsString::from(shells::DYNAMIC_STATE_FILE)],
+        "killed before the end"
+    );
+    // Other options are refused (exit 2), the state kept.
+    let state = std::fs::read(cut.join(shells::DYNAMIC_STATE_FILE)).unwrap();
+    let r = bin()
+        .args([&args[..args.len() - 1], &["61", "--resume"]].concat())
+        .arg("-o")
+        .arg(&cut)
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("other options"));
+    assert_eq!(std::fs::read(cut.join(shells::DYNAMIC_STATE_FILE)).unwrap(), state);
+    let r = bin().args(args).arg("-o").arg(&cut).arg("--resume").output().unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(!cut.join(shells::DYNAMIC_STATE_FILE).exists());
+    let mut names: Vec<_> = std::fs::read_dir(&full)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 11, "{names:?}");
+    assert_eq!(std::fs::read_dir(&cut).unwrap().count(), 11);
     for n in names {
         assert!(
             std::fs::read(full.join(&n)).unwrap() == std::fs::read(cut.join(&n)).unwrap(),

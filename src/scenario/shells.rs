@@ -77,12 +77,14 @@ pub struct ShellOptions {
     /// be followed (the command line sets it; off in the library).
     #[serde(skip)]
     pub progress: bool,
-    /// Quasi-static loading: a file that holds the state after each
-    /// relaxed step (positions, the samples so far, the snapshots' positions),
-    /// written atomically. If it exists when the run starts, the run
-    /// continues from it (its options must be these); `crumple scenario
-    /// can|box|plates -o DIR` keeps it in DIR while it runs, `--resume`
-    /// continues. None: nothing kept.
+    /// A file that holds the state after each relaxed step (quasi-static:
+    /// positions, the samples so far, the snapshots' positions) or every
+    /// twentieth of the samples (dynamic: also the velocities, the clock,
+    /// the tools' drives and the contact lists' state), written
+    /// atomically. If it exists when the run starts, the run continues
+    /// from it (its options must be these) and gives the uninterrupted
+    /// run's bits; `crumple scenario can|box|plates -o DIR` keeps it in DIR
+    /// while it runs, `--resume` continues. None: nothing kept.
     #[serde(skip)]
     pub state_file: Option<std::path::PathBuf>,
     /// Cans: how the wall's ends are loaded. "lids" (the closed can between
@@ -244,6 +246,20 @@ struct QuasiStaticState<'a> {
     samples: Cow<'a, [ShellSample]>,
     /// The snapshots so far: strain and positions.
     snapshots: Cow<'a, [(f64, Vec<DVec3>)]>,
+    /// Dynamic loading: what the integrator carries besides.
+    dynamic: Option<DynamicTail<'a>>,
+}
+
+/// The rest of a dynamic run's state: velocities, the clock, the tools'
+/// drives ([`crate::confinement::Confinement::save_state`]) and the
+/// contact lists' build positions, rebuild count and extra state.
+struct DynamicTail<'a> {
+    v: Cow<'a, [DVec3]>,
+    time: f64,
+    tools: Vec<f64>,
+    contact_x_build: Vec<DVec3>,
+    contact_rebuilds: u64,
+    contact_extra: Vec<f64>,
 }
 
 const STATE_MAGIC: &[u8; 8] = b"CRQSTAT1";
@@ -284,16 +300,33 @@ impl QuasiStaticState<'_> {
             f(*strain);
             x.iter().flat_map(|p| p.to_array()).for_each(&mut f);
         }
+        // A dynamic run's tail (a quasi-static state ends here).
+        if let Some(d) = &self.dynamic {
+            for v in [
+                d.tools.len() as u64,
+                d.contact_x_build.len() as u64,
+                d.contact_extra.len() as u64,
+                d.contact_rebuilds,
+            ] {
+                u(v, &mut b);
+            }
+            let mut f = |v: f64| b.extend_from_slice(&v.to_le_bytes());
+            f(d.time);
+            d.v.iter().flat_map(|p| p.to_array()).for_each(&mut f);
+            d.tools.iter().for_each(|&v| f(v));
+            d.contact_x_build.iter().flat_map(|p| p.to_array()).for_each(&mut f);
+            d.contact_extra.iter().for_each(|&v| f(v));
+        }
         b
     }
 
     /// The state, or why it cannot continue this run (`options`, `nodes`).
     fn from_bytes(b: &[u8], options: &str, nodes: usize) -> Result<Self, String> {
         let bad = || "not a quasi-static state file of crumple (or truncated)".to_string();
-        let mut at = 0usize;
-        let mut take = |n: usize| -> Result<&[u8], String> {
-            let s = b.get(at..at + n).ok_or_else(bad)?;
-            at += n;
+        let at = std::cell::Cell::new(0usize);
+        let take = |n: usize| -> Result<&[u8], String> {
+            let s = b.get(at.get()..at.get() + n).ok_or_else(bad)?;
+            at.set(at.get() + n);
             Ok(s)
         };
         if take(8)? != STATE_MAGIC {
@@ -332,6 +365,34 @@ impl QuasiStaticState<'_> {
             let strain = f()?;
             snapshots.push((strain, points(&mut f)?));
         }
+        let dynamic = if at.get() < b.len() {
+            let mut counts = [0u64; 4];
+            for c in counts.iter_mut() {
+                *c = u(take(8)?);
+            }
+            let [nt, nb, ne, contact_rebuilds] = counts;
+            let mut f = || -> Result<f64, String> { Ok(f64::from_le_bytes(take(8)?.try_into().unwrap())) };
+            let time = f()?;
+            let v = points(&mut f)?;
+            let tools = (0..nt).map(|_| f()).collect::<Result<Vec<f64>, String>>()?;
+            let contact_x_build = (0..nb)
+                .map(|_| Ok(DVec3::new(f()?, f()?, f()?)))
+                .collect::<Result<Vec<DVec3>, String>>()?;
+            let contact_extra = (0..ne).map(|_| f()).collect::<Result<Vec<f64>, String>>()?;
+            Some(DynamicTail {
+                v: Cow::Owned(v),
+                time,
+                tools,
+                contact_x_build,
+                contact_rebuilds,
+                contact_extra,
+            })
+        } else {
+            None
+        };
+        if at.get() != b.len() {
+            return Err(bad());
+        }
         Ok(QuasiStaticState {
             step,
             evals_total,
@@ -341,6 +402,7 @@ impl QuasiStaticState<'_> {
             x: Cow::Owned(x),
             samples: Cow::Owned(samples),
             snapshots: Cow::Owned(snapshots),
+            dynamic,
         })
     }
 }
@@ -375,9 +437,6 @@ pub struct ShellResult {
 }
 
 pub fn check(o: &ShellOptions) -> Result<(), ScenarioError> {
-    if o.state_file.is_some() && o.loading != "quasistatic" {
-        return input("a state file (resume) is kept by quasi-static runs only (--loading quasistatic)");
-    }
     if !["can", "box", "mesh"].contains(&o.kind.as_str()) {
         return input(format!("shell kind {}: allowed are can, box, mesh", o.kind));
     }
@@ -693,7 +752,34 @@ pub fn run(
         let st = QuasiStaticState::from_bytes(&bytes, &options, sim.nodes())
             .map_err(|e| ScenarioError::Input(format!("the state {} cannot continue this run: {e}", path.display())))?;
         sim.x.copy_from_slice(&st.x);
-        super::set_protocol_time(&mut sim, travel / v * st.step as f64 / total_steps as f64);
+        match (&st.dynamic, quasi_static) {
+            (None, true) => super::set_protocol_time(&mut sim, travel / v * st.step as f64 / total_steps as f64),
+            (Some(d), false) => {
+                // As `crumple resume` restores a run: the integrator's
+                // state, the tools' drives, the contact lists; then the
+                // forces of the restored positions.
+                sim.v.copy_from_slice(&d.v);
+                (sim.step, sim.time) = (st.step, d.time);
+                let bad = |e: String| {
+                    ScenarioError::Input(format!("the state {} cannot continue this run: {e}", path.display()))
+                };
+                if let Some(c) = sim.confinement.as_mut() {
+                    c.restore_state(&d.tools).map_err(bad)?;
+                }
+                if let Some(c) = sim.contact.as_mut() {
+                    c.restore_state(&d.contact_x_build, d.contact_rebuilds);
+                    c.restore_extra(&d.contact_extra).map_err(bad)?;
+                }
+                sim.compute_forces();
+            }
+            _ => {
+                return Err(ScenarioError::Input(format!(
+                    "the state {} is not of a {} run",
+                    path.display(),
+                    o.loading
+                )));
+            }
+        }
         (sim.work, sim.dissipated) = (st.work, st.dissipated);
         super::tools_mut(&mut sim).set_books(st.tool_books);
         (samples, evals_total, first, steps) = (st.samples.into_owned(), st.evals_total, st.step + 1, st.step);
@@ -796,8 +882,22 @@ pub fn run(
                 }
                 next_snap += 1;
             }
-            // (`check`: quasi-static runs only.)
-            if let Some(path) = &o.state_file {
+            // Quasi-static: after every step; dynamic: every twentieth of
+            // the samples (each holds the velocities and the snapshots).
+            let keep = quasi_static || samples.len() % (o.samples / 20).max(1) == 0;
+            if let Some(path) = o.state_file.as_ref().filter(|_| keep && step < total_steps) {
+                let dynamic = (!quasi_static).then(|| {
+                    let (contact_x_build, contact_rebuilds) =
+                        sim.contact.as_ref().map(|c| c.save_state()).unwrap_or_default();
+                    DynamicTail {
+                        v: Cow::Borrowed(&sim.v),
+                        time: sim.time,
+                        tools: sim.confinement.as_ref().map(|c| c.save_state()).unwrap_or_default(),
+                        contact_x_build,
+                        contact_rebuilds,
+                        contact_extra: sim.contact.as_ref().map(|c| c.save_extra()).unwrap_or_default(),
+                    }
+                });
                 let st = QuasiStaticState {
                     step,
                     evals_total,
@@ -807,6 +907,7 @@ pub fn run(
                     x: Cow::Borrowed(&sim.x),
                     samples: Cow::Borrowed(&samples),
                     snapshots: Cow::Borrowed(&snap_x),
+                    dynamic,
                 };
                 crate::output::write_atomic(path, &st.to_bytes(&options))
                     .map_err(|e| ScenarioError::Failed(format!("cannot write the state {}: {e}", path.display())))?;
@@ -1005,10 +1106,15 @@ fn wall_map(x0: &[DVec3], triangles: &[[u32; 3]], wall_tris: &[u32], w: &WallPat
 /// runs (removed when the outputs are written).
 pub const STATE_FILE: &str = "quasistatic_state.bin";
 
+/// The state file of a dynamic run (the same format, with the integrator's
+/// state after the snapshots).
+pub const DYNAMIC_STATE_FILE: &str = "dynamic_state.bin";
+
 /// `crumple scenario can|box|plates`: run, write the outputs into `out`
-/// (refused if it holds files, unless `overwrite`), report. Quasi-static
-/// runs with `out` keep their state there after each step; `resume`
-/// continues a stopped one from it.
+/// (refused if it holds files, unless `overwrite`), report. Runs with
+/// `out` keep their state there (quasi-static: after each step; dynamic:
+/// every twentieth of the samples); `resume` continues a stopped one from
+/// it.
 pub fn command(
     o: &ShellOptions,
     out: Option<&std::path::Path>,
@@ -1016,13 +1122,22 @@ pub fn command(
     resume: bool,
 ) -> Result<String, ScenarioError> {
     check(o)?;
-    let state = out.filter(|_| o.loading == "quasistatic").map(|d| d.join(STATE_FILE));
+    let name = if o.loading == "quasistatic" {
+        STATE_FILE
+    } else {
+        DYNAMIC_STATE_FILE
+    };
+    let state = out.map(|d| d.join(name));
     super::check_state_file(
         state.as_deref(),
         resume,
         overwrite,
-        "quasi-static run",
-        "a quasi-static run (--loading quasistatic) in its output folder (-o DIR)",
+        if o.loading == "quasistatic" {
+            "quasi-static run"
+        } else {
+            "dynamic run"
+        },
+        "a run in its output folder (-o DIR)",
     )?;
     let mut sink = Sink::new(out, overwrite || resume)?;
     if let (false, Some(p)) = (resume, &state) {
@@ -1062,7 +1177,7 @@ pub fn command(
     if let Some(p) = &state {
         // And the temporary of an atomic write a kill interrupted.
         let _ = std::fs::remove_file(p);
-        let _ = std::fs::remove_file(p.with_file_name(format!(".{STATE_FILE}.tmp")));
+        let _ = std::fs::remove_file(p.with_file_name(format!(".{name}.tmp")));
     }
     let mut t = String::new();
     let steps = if o.loading == "quasistatic" {
@@ -1179,6 +1294,7 @@ mod tests {
             x: Cow::Owned(vec![DVec3::new(1.0, 2.0, 3.0); 4]),
             samples: Cow::Owned(Vec::new()),
             snapshots: Cow::Owned(Vec::new()),
+            dynamic: None,
         };
         let bytes = st.to_bytes(&old);
         let back = QuasiStaticState::from_bytes(&bytes, &now, 4).unwrap();
@@ -1186,8 +1302,45 @@ mod tests {
             (back.step, back.evals_total, back.x[3]),
             (3, 77, DVec3::new(1.0, 2.0, 3.0))
         );
+        assert!(back.dynamic.is_none());
         let err = QuasiStaticState::from_bytes(&bytes, &laplacian, 4).err().unwrap();
         assert!(err.contains("other options"), "{err}");
+        // A dynamic state's tail comes back to the bit; a truncated or
+        // padded file is refused.
+        let st = QuasiStaticState {
+            dynamic: Some(DynamicTail {
+                v: Cow::Owned(vec![DVec3::new(0.1, -0.2, 1e-300); 4]),
+                time: 0.1 + 0.2,
+                tools: vec![0.5, f64::MIN_POSITIVE, -3.0],
+                contact_x_build: vec![DVec3::new(7.0, 8.0, 9.0); 2],
+                contact_rebuilds: 12,
+                contact_extra: vec![4.25],
+            }),
+            ..st
+        };
+        let bytes = st.to_bytes(&now);
+        let back = QuasiStaticState::from_bytes(&bytes, &now, 4).unwrap();
+        let (a, b) = (st.dynamic.as_ref().unwrap(), back.dynamic.as_ref().unwrap());
+        assert_eq!(
+            (
+                &a.v[..],
+                a.time,
+                &a.tools,
+                &a.contact_x_build,
+                a.contact_rebuilds,
+                &a.contact_extra
+            ),
+            (
+                &b.v[..],
+                b.time,
+                &b.tools,
+                &b.contact_x_build,
+                b.contact_rebuilds,
+                &b.contact_extra
+            )
+        );
+        assert!(QuasiStaticState::from_bytes(&bytes[..bytes.len() - 4], &now, 4).is_err());
+        assert!(QuasiStaticState::from_bytes(&[&bytes[..], &[0u8; 3]].concat(), &now, 4).is_err());
     }
 
     #[test]
