@@ -1017,6 +1017,33 @@ fn a_quasi_static_box_from_the_command_line_logs_each_relaxed_step() {
     assert!(lines[2].contains("step 3/3: ε = 0.01000"), "{err}");
 }
 
+/// The names of the files in `dir` but hidden ones (an atomic write's
+/// temporary).
+fn visible_files(dir: &std::path::Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with('.'))
+        .collect()
+}
+
+/// `full` and `cut` hold the same `count` files, byte for byte.
+fn assert_same_files(full: &std::path::Path, cut: &std::path::Path, count: usize) {
+    assert_eq!(std::fs::read_dir(cut).unwrap().count(), count);
+    let mut names: Vec<_> = std::fs::read_dir(full)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), count, "{names:?}");
+    for n in names {
+        assert!(
+            std::fs::read(full.join(&n)).unwrap() == std::fs::read(cut.join(&n)).unwrap(),
+            "{n:?} differs after the resume"
+        );
+    }
+}
+
 #[test]
 fn a_killed_quasi_static_can_resumes_from_its_state_file_to_the_same_bits() {
     // R/h = 25, H = R, a = 2h (2108 nodes), 12 quasi-static steps to
@@ -1071,16 +1098,7 @@ fn a_killed_quasi_static_can_resumes_from_its_state_file_to_the_same_bits() {
     }
     child.kill().unwrap();
     child.wait().unwrap();
-    let left: Vec<_> = std::fs::read_dir(&cut)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .filter(|n| !n.to_string_lossy().starts_with('.'))
-        .collect();
-    assert_eq!(
-        left,
-        vec![std::ffi::OsString::from(shells::STATE_FILE)],
-        "killed after step 8"
-    );
+    assert_eq!(visible_files(&cut), [shells::STATE_FILE], "killed after step 8");
     // Refused (exit 2, the state kept): the folder without --resume; other
     // options; --resume where there is nothing to resume, or for a
     // dynamic run (whose state is another file).
@@ -1113,19 +1131,7 @@ fn a_killed_quasi_static_can_resumes_from_its_state_file_to_the_same_bits() {
     assert!(err.contains("step 12/12") && !err.contains("step 7/12"), "{err}");
     assert!(!cut.join(shells::STATE_FILE).exists());
     // Nothing else is left behind: the same files as the uninterrupted run.
-    assert_eq!(std::fs::read_dir(&cut).unwrap().count(), 11);
-    let mut names: Vec<_> = std::fs::read_dir(&full)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
-    names.sort();
-    assert_eq!(names.len(), 11, "{names:?}");
-    for n in names {
-        assert!(
-            std::fs::read(full.join(&n)).unwrap() == std::fs::read(cut.join(&n)).unwrap(),
-            "{n:?} differs after the resume"
-        );
-    }
+    assert_same_files(&full, &cut, 11);
     let _ = std::fs::remove_dir_all(d);
 }
 
@@ -1169,14 +1175,9 @@ fn a_killed_dynamic_can_resumes_from_its_state_file_to_the_same_bits() {
     }
     child.kill().unwrap();
     child.wait().unwrap();
-    let left: Vec<_> = std::fs::read_dir(&cut)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .filter(|n| !n.to_string_lossy().starts_with('.'))
-        .collect();
     assert_eq!(
-        left,
-        vec![std::ffi::OsString::from(shells::DYNAMIC_STATE_FILE)],
+        visible_files(&cut),
+        [shells::DYNAMIC_STATE_FILE],
         "killed before the end"
     );
     // Other options are refused (exit 2), the state kept.
@@ -1193,19 +1194,7 @@ fn a_killed_dynamic_can_resumes_from_its_state_file_to_the_same_bits() {
     let r = bin().args(args).arg("-o").arg(&cut).arg("--resume").output().unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert!(!cut.join(shells::DYNAMIC_STATE_FILE).exists());
-    let mut names: Vec<_> = std::fs::read_dir(&full)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
-    names.sort();
-    assert_eq!(names.len(), 11, "{names:?}");
-    assert_eq!(std::fs::read_dir(&cut).unwrap().count(), 11);
-    for n in names {
-        assert!(
-            std::fs::read(full.join(&n)).unwrap() == std::fs::read(cut.join(&n)).unwrap(),
-            "{n:?} differs after the resume"
-        );
-    }
+    assert_same_files(&full, &cut, 11);
     let _ = std::fs::remove_dir_all(d);
 }
 

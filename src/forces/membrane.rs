@@ -191,19 +191,8 @@ impl Membrane {
 
     /// The in-plane rest stiffness A₀ Bᵀ C B (N/m) of triangle t.
     fn element_stiffness(&self, t: usize) -> [[f64; 6]; 6] {
-        let (b, c) = (self.strain_matrix(t), self.plane_stress());
-        let mut k = [[0.0f64; 6]; 6];
-        for (r, row) in k.iter_mut().enumerate() {
-            for (col, v) in row.iter_mut().enumerate() {
-                let mut sum = 0.0;
-                for (i, ci) in c.iter().enumerate() {
-                    for (j, cij) in ci.iter().enumerate() {
-                        sum += b[i][r] * cij * b[j][col];
-                    }
-                }
-                *v = self.rest_area[t] * sum;
-            }
-        }
+        let mut k = super::congruence(&self.strain_matrix(t), &self.plane_stress());
+        k.iter_mut().flatten().for_each(|v| *v *= self.rest_area[t]);
         k
     }
 
@@ -256,18 +245,7 @@ impl Membrane {
                 }
             }
             // S = Lᵀ G L.
-            let mut sm = [[0.0f64; 3]; 3];
-            for (r, sr) in sm.iter_mut().enumerate() {
-                for (s, v) in sr.iter_mut().enumerate() {
-                    let mut sum = 0.0;
-                    for (i, gi) in g.iter().enumerate() {
-                        for (j, gij) in gi.iter().enumerate() {
-                            sum += l[i][r] * gij * l[j][s];
-                        }
-                    }
-                    *v = sum;
-                }
-            }
+            let sm = super::congruence(&l, &g);
             worst = worst.max(self.rest_area[t] * symmetric3_largest_eigenvalue(sm));
         }
         worst
@@ -646,31 +624,10 @@ pub(crate) mod tests {
             let x0 = curved(&x0, 0.7);
             let mut m = Membrane::new(&topo, &x0, 1.0e3, 1.0 / 3.0);
             let bound = m.max_node_stiffness(x0.len());
-            // Power iteration on the stiffness (forces of small ±δ v).
+            // The largest eigenvalue of the stiffness (unit masses).
             let n = x0.len();
-            let mut v: Vec<DVec3> = (0..n)
-                .map(|i| {
-                    DVec3::new(
-                        keyed_uniform(7, 0, i as u64),
-                        keyed_uniform(7, 1, i as u64),
-                        keyed_uniform(7, 2, i as u64),
-                    )
-                })
-                .collect();
-            let mut lam = 0.0;
-            let d = 1e-7;
-            for _ in 0..300 {
-                let norm = v.iter().map(|p| p.length_squared()).sum::<f64>().sqrt();
-                v.iter_mut().for_each(|p| *p /= norm);
-                let (mut fp, mut fm) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
-                let xp: Vec<DVec3> = x0.iter().zip(&v).map(|(a, b)| *a + *b * d).collect();
-                let xm: Vec<DVec3> = x0.iter().zip(&v).map(|(a, b)| *a - *b * d).collect();
-                m.add_forces(&xp, &mut fp);
-                m.add_forces(&xm, &mut fm);
-                let kv: Vec<DVec3> = fp.iter().zip(&fm).map(|(a, b)| -(*a - *b) / (2.0 * d)).collect();
-                lam = kv.iter().zip(&v).map(|(a, b)| a.dot(*b)).sum::<f64>();
-                v = kv;
-            }
+            let ones = vec![1.0; n];
+            let lam = largest_eigenvalue(&mut [&mut m], &x0, &ones, 300);
             assert!(
                 lam > 0.0 && bound >= lam && bound < 4.0 * lam,
                 "bound {bound} vs λ_max {lam}"
@@ -680,10 +637,7 @@ pub(crate) mod tests {
             // (lumped). (The time step takes the smaller of it and the row
             // sums: on the jittered lattice with unit masses the row sums
             // are the tighter.)
-            let ones = vec![1.0; n];
             let elem = m.element_frequency_bound(&ones);
-            let exact = largest_eigenvalue(&mut [&mut m], &x0, &ones, 300);
-            assert!((exact / lam - 1.0).abs() < 1e-6, "{exact} vs {lam}");
             assert!(elem >= lam && elem < 2.0 * lam, "element bound {elem} vs λ_max {lam}");
             let areas = crate::setup::node_areas(&x0, &topo.triangles);
             let lumped = m.element_frequency_bound(&areas);

@@ -74,6 +74,24 @@ pub fn continuum_terms_of(
     ]
 }
 
+/// Aᵀ M A for a 3×N matrix A and a 3×3 M (row-major): the element
+/// stiffness Bᵀ C B, a congruence Lᵀ G L.
+pub(crate) fn congruence<const N: usize>(a: &[[f64; N]; 3], m: &[[f64; 3]; 3]) -> [[f64; N]; N] {
+    let mut out = [[0.0f64; N]; N];
+    for (r, row) in out.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            let mut sum = 0.0;
+            for (i, mi) in m.iter().enumerate() {
+                for (j, mij) in mi.iter().enumerate() {
+                    sum += a[i][r] * mij * a[j][c];
+                }
+            }
+            *v = sum;
+        }
+    }
+    out
+}
+
 /// A conservative force term.
 pub trait ForceTerm: Send + Sync {
     fn name(&self) -> &'static str;

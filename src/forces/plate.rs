@@ -126,18 +126,8 @@ impl PlateBending {
                     let pts = tri.map(|i| x0[i as usize]);
                     let area = 0.5 * (pts[1] - pts[0]).cross(pts[2] - pts[0]).length();
                     // H = A M⁻ᵀ P M⁻¹.
-                    let mut hfull = [[0.0; 3]; 3];
-                    for (i, row) in hfull.iter_mut().enumerate() {
-                        for (j, v) in row.iter_mut().enumerate() {
-                            let mut s = 0.0;
-                            for (a, pa) in p.iter().enumerate() {
-                                for (b, pab) in pa.iter().enumerate() {
-                                    s += minv[a][i] * pab * minv[b][j];
-                                }
-                            }
-                            *v = area * s;
-                        }
-                    }
+                    let mut hfull = super::congruence(&minv, &p);
+                    hfull.iter_mut().flatten().for_each(|v| *v *= area);
                     let t = tri_hinges.len() as u32;
                     let ids = [hs[0].unwrap(), hs[1].unwrap(), hs[2].unwrap()];
                     for (local, &h) in ids.iter().enumerate() {

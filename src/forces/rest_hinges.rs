@@ -191,18 +191,7 @@ pub fn hinge_elements_frequency_bound(
                 row[i] = 1.0;
             }
             let l = cholesky3(&hp)?;
-            let mut sm = [[0.0f64; 3]; 3];
-            for (r, sr) in sm.iter_mut().enumerate() {
-                for (c, v) in sr.iter_mut().enumerate() {
-                    let mut sum = 0.0;
-                    for (i, gi) in g.iter().enumerate() {
-                        for (j, gij) in gi.iter().enumerate() {
-                            sum += l[i][r] * gij * l[j][c];
-                        }
-                    }
-                    *v = sum;
-                }
-            }
+            let sm = super::congruence(&l, &g);
             super::membrane::symmetric3_largest_eigenvalue(sm)
         };
         worst = worst.max(lam);

@@ -1347,34 +1347,7 @@ pub fn command(
         .as_bytes(),
     )?;
     t.push_str(&sink.footer());
-    match failure {
-        None => {
-            if let Some(p) = &state {
-                // And the temporary of an atomic write a kill interrupted.
-                let _ = std::fs::remove_file(p);
-                let _ = std::fs::remove_file(p.with_file_name(format!(".{STATE_FILE}.tmp")));
-            }
-            Ok(t)
-        }
-        Some(why) => {
-            // The state stays: `--resume` (with a larger --max-evals)
-            // continues from the last push depth that converged.
-            let why = match &state {
-                Some(p) => format!(
-                    "{why}; {} keeps the converged ones: the same command with --resume (and a larger --max-evals) continues",
-                    p.display()
-                ),
-                None => why,
-            };
-            Err(super::stopped_part_way(
-                t,
-                why,
-                states.len(),
-                o.eps.len(),
-                "push depths",
-            ))
-        }
-    }
+    super::finish_with_state(t, failure, state.as_deref(), states.len(), o.eps.len(), "push depths")
 }
 
 #[cfg(test)]

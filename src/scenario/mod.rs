@@ -52,6 +52,41 @@ pub enum ScenarioError {
     },
 }
 
+/// The end of a run that keeps a state file (`state`, in its output
+/// folder): complete (`failure` None), the report, and the state and the
+/// temporary of an atomic write a kill interrupted are removed; stopped,
+/// the [`stopped_part_way`] error, saying that the state stays and that
+/// `--resume` (with a larger --max-evals) continues.
+pub(crate) fn finish_with_state(
+    report: String,
+    failure: Option<String>,
+    state: Option<&std::path::Path>,
+    done: usize,
+    total: usize,
+    what: &str,
+) -> Result<String, ScenarioError> {
+    match failure {
+        None => {
+            if let Some(p) = state {
+                let name = p.file_name().unwrap_or_default().to_string_lossy().into_owned();
+                let _ = std::fs::remove_file(p);
+                let _ = std::fs::remove_file(p.with_file_name(format!(".{name}.tmp")));
+            }
+            Ok(report)
+        }
+        Some(why) => {
+            let why = match state {
+                Some(p) => format!(
+                    "{why}; {} keeps the converged ones: the same command with --resume (and a larger --max-evals) continues",
+                    p.display()
+                ),
+                None => why,
+            };
+            Err(stopped_part_way(report, why, done, total, what))
+        }
+    }
+}
+
 /// The error of a run that stopped at `why` after `done` of its `total`
 /// `what` (relaxed and written, reported in `report`).
 pub(crate) fn stopped_part_way(

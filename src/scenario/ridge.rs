@@ -873,28 +873,7 @@ pub fn command(
     }
     sink.write("ridge.json", serde_json::to_string_pretty(&summary).unwrap().as_bytes())?;
     t.push_str(&sink.footer());
-    match failure {
-        None => {
-            if let Some(p) = &state {
-                // And the temporary of an atomic write a kill interrupted.
-                let _ = std::fs::remove_file(p);
-                let _ = std::fs::remove_file(p.with_file_name(format!(".{STATE_FILE}.tmp")));
-            }
-            Ok(t)
-        }
-        Some(why) => {
-            // The state stays: `--resume` (with a larger --max-evals)
-            // continues with the ridge that stopped.
-            let why = match &state {
-                Some(p) => format!(
-                    "{why}; {} keeps the converged ones: the same command with --resume (and a larger --max-evals) continues",
-                    p.display()
-                ),
-                None => why,
-            };
-            Err(super::stopped_part_way(t, why, done, o.ratios.len(), "ridges"))
-        }
-    }
+    super::finish_with_state(t, failure, state.as_deref(), done, o.ratios.len(), "ridges")
 }
 
 #[cfg(test)]
