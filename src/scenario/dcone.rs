@@ -17,7 +17,7 @@
 //! F R/(B ln(Rp/R*)) = F₀(ε) of eq. 4.29, linear at small ε; the core
 //! factor ln(Rp/R*) is fitted as in the paper's figs. 13/15.
 
-use super::{Lattice, ScenarioError, Sink, csv, input, positive};
+use super::{Lattice, ScenarioError, csv, input, positive};
 use crate::lattice::{self, Shape};
 use crate::theory::conical_elastica as ce;
 use crate::tools::{Clamp, Shape as ToolShape, Tool, Tools};
@@ -1126,19 +1126,7 @@ pub fn command(
     resume: bool,
 ) -> Result<String, ScenarioError> {
     check(o)?;
-    let state = out.map(|d| d.join(STATE_FILE));
-    super::check_state_file(
-        state.as_deref(),
-        resume,
-        overwrite,
-        "d-cone run",
-        "a d-cone run in its output folder (-o DIR)",
-    )?;
-    let mut sink = Sink::new(out, overwrite || resume)?;
-    if let (false, Some(p)) = (resume, &state) {
-        // --overwrite: start afresh.
-        let _ = std::fs::remove_file(p);
-    }
+    let (mut sink, state) = super::state_sink(out, STATE_FILE, resume, overwrite, "d-cone run")?;
     let o = &DconeOptions {
         state_file: state.clone(),
         ..o.clone()

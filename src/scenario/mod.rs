@@ -68,9 +68,7 @@ pub(crate) fn finish_with_state(
     match failure {
         None => {
             if let Some(p) = state {
-                let name = p.file_name().unwrap_or_default().to_string_lossy().into_owned();
-                let _ = std::fs::remove_file(p);
-                let _ = std::fs::remove_file(p.with_file_name(format!(".{name}.tmp")));
+                remove_state(p);
             }
             Ok(report)
         }
@@ -85,6 +83,42 @@ pub(crate) fn finish_with_state(
             Err(stopped_part_way(report, why, done, total, what))
         }
     }
+}
+
+/// Remove a state file and the temporary of an atomic write of it that a
+/// kill interrupted.
+pub(crate) fn remove_state(p: &std::path::Path) {
+    let name = p.file_name().unwrap_or_default().to_string_lossy().into_owned();
+    let _ = std::fs::remove_file(p);
+    let _ = std::fs::remove_file(p.with_file_name(format!(".{name}.tmp")));
+}
+
+/// Open the output of a run that keeps the state file `file` in its
+/// output folder: [`check_state_file`] (`what`: the kind of run, for the
+/// messages), then the [`Sink`] (an existing folder is allowed with
+/// `--overwrite` or `--resume`), and with `--overwrite` the old state is
+/// removed (the run starts afresh). Returns the sink and the state's path
+/// (None without an output folder).
+pub(crate) fn state_sink(
+    out: Option<&std::path::Path>,
+    file: &str,
+    resume: bool,
+    overwrite: bool,
+    what: &str,
+) -> Result<(Sink, Option<PathBuf>), ScenarioError> {
+    let state = out.map(|d| d.join(file));
+    check_state_file(
+        state.as_deref(),
+        resume,
+        overwrite,
+        what,
+        &format!("a {what} in its output folder (-o DIR)"),
+    )?;
+    let sink = Sink::new(out, overwrite || resume)?;
+    if let (false, Some(p)) = (resume, &state) {
+        remove_state(p);
+    }
+    Ok((sink, state))
 }
 
 /// The error of a run that stopped at `why` after `done` of its `total`

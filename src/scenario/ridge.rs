@@ -18,7 +18,7 @@
 //! energy has settled), which gives the inertial error of a finite rate
 //! and the ratio of force evaluations.
 
-use super::{Lattice, ScenarioError, Sink, csv, fit_line, held_element_energy, input, positive};
+use super::{Lattice, ScenarioError, csv, fit_line, held_element_energy, input, positive};
 use crate::lattice::{self, Shape};
 use crate::tools::{Clamp, Tools};
 use crate::topology::Topology;
@@ -649,24 +649,11 @@ pub fn command(
     resume: bool,
 ) -> Result<String, ScenarioError> {
     check(o)?;
-    let state = out.map(|d| d.join(STATE_FILE));
-    super::check_state_file(
-        state.as_deref(),
-        resume,
-        overwrite,
-        "ridge run",
-        "a ridge run in its output folder (-o DIR)",
-    )?;
-    let mut sink = Sink::new(out, overwrite || resume)?;
+    let (mut sink, state) = super::state_sink(out, STATE_FILE, resume, overwrite, "ridge run")?;
     let options = serde_json::to_string(o).expect("options serialise");
     let mut kept = match &state {
         Some(p) if resume => read_state(p, o, &options)?,
-        Some(p) => {
-            // --overwrite: start afresh.
-            let _ = std::fs::remove_file(p);
-            Vec::new()
-        }
-        None => Vec::new(),
+        _ => Vec::new(),
     };
     let mut results = Vec::new();
     let mut curves = Vec::new();

@@ -20,7 +20,7 @@
 //! frictionless plates bend and lower the peak by about 20 %; held ends
 //! carry the classical load (README, Box and can).
 
-use super::{Lattice, ScenarioError, Sink, csv, fit_line, input, positive};
+use super::{Lattice, ScenarioError, csv, fit_line, input, positive};
 use crate::mesh::shells::{CanPart, can_wall, closed_box, closed_can};
 use crate::tools::{Clamp, ForceDrive, Shape, Tool, Tools};
 use crate::topology::Topology;
@@ -1127,23 +1127,12 @@ pub fn command(
     } else {
         DYNAMIC_STATE_FILE
     };
-    let state = out.map(|d| d.join(name));
-    super::check_state_file(
-        state.as_deref(),
-        resume,
-        overwrite,
-        if o.loading == "quasistatic" {
-            "quasi-static run"
-        } else {
-            "dynamic run"
-        },
-        "a run in its output folder (-o DIR)",
-    )?;
-    let mut sink = Sink::new(out, overwrite || resume)?;
-    if let (false, Some(p)) = (resume, &state) {
-        // --overwrite: start afresh.
-        let _ = std::fs::remove_file(p);
-    }
+    let what = if o.loading == "quasistatic" {
+        "quasi-static run"
+    } else {
+        "dynamic run"
+    };
+    let (mut sink, state) = super::state_sink(out, name, resume, overwrite, what)?;
     let o = &ShellOptions {
         state_file: state.clone(),
         ..o.clone()
@@ -1175,9 +1164,7 @@ pub fn command(
         serde_json::to_string_pretty(&summary).unwrap().as_bytes(),
     )?;
     if let Some(p) = &state {
-        // And the temporary of an atomic write a kill interrupted.
-        let _ = std::fs::remove_file(p);
-        let _ = std::fs::remove_file(p.with_file_name(format!(".{name}.tmp")));
+        super::remove_state(p);
     }
     let mut t = String::new();
     let steps = if o.loading == "quasistatic" {
