@@ -125,6 +125,58 @@ pub fn fire(
     }
 }
 
+/// Seconds of wall time between the progress lines of a long relaxation
+/// ([`Heartbeat`]); the environment variable `CRUMPLE_HEARTBEAT_SECONDS`
+/// sets another interval (0: a line per force evaluation).
+pub const HEARTBEAT_SECONDS: f64 = 60.0;
+
+/// Progress of a long relaxation: every [`HEARTBEAT_SECONDS`] of wall time
+/// a line on stderr with the force evaluations so far, the largest force
+/// component of the last one over the tolerance `f_tol`, and its energy; nothing
+/// for a relaxation shorter than that. The clock decides only when to
+/// print, never what is computed.
+pub struct Heartbeat {
+    start: std::time::Instant,
+    next: f64,
+    interval: f64,
+    evals: usize,
+    f_tol: f64,
+    method: String,
+}
+
+impl Heartbeat {
+    pub fn new(method: &str, f_tol: f64) -> Self {
+        let interval = std::env::var("CRUMPLE_HEARTBEAT_SECONDS")
+            .ok()
+            .and_then(|v| v.parse::<f64>().ok())
+            .filter(|v| *v >= 0.0)
+            .unwrap_or(HEARTBEAT_SECONDS);
+        Heartbeat {
+            interval,
+            start: std::time::Instant::now(),
+            next: interval,
+            evals: 0,
+            f_tol,
+            method: method.to_string(),
+        }
+    }
+
+    pub fn tick(&mut self, f: &[DVec3], energy: f64) {
+        self.evals += 1;
+        let t = self.start.elapsed().as_secs_f64();
+        if t >= self.next {
+            let fmax = f.iter().map(|v| v.abs().max_element()).fold(0.0, f64::max);
+            eprintln!(
+                "  relaxing ({}): {} force evaluations in {t:.0} s, largest force {:.3e} × the tolerance, energy {energy:.9e} J",
+                self.method,
+                self.evals,
+                fmax / self.f_tol
+            );
+            self.next = t + self.interval;
+        }
+    }
+}
+
 /// How a relaxation by [`fire_simulation`] treats a plastic beam sheet.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PlasticUpdate {
@@ -210,8 +262,10 @@ pub fn fire_simulation(sim: &mut Simulation, p: Fire, m_tol: f64, plastic: Plast
         converged: false,
     };
     let mut finite = true;
+    let mut beat = Heartbeat::new("fire", p.f_tol);
     for it in 0..p.max_iter {
         let (fmax, mmax) = largest_components(sim);
+        beat.tick(&sim.f, sim.energies.potential());
         if fmax < p.f_tol && mmax < m_tol {
             out.iterations = it;
             out.converged = true;

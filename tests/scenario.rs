@@ -1017,6 +1017,57 @@ fn a_quasi_static_box_from_the_command_line_logs_each_relaxed_step() {
     assert!(lines[2].contains("step 3/3: ε = 0.01000"), "{err}");
 }
 
+#[test]
+fn a_long_relaxation_reports_its_progress_without_changing_the_run() {
+    // CRUMPLE_HEARTBEAT_SECONDS=0: a progress line per force evaluation
+    // (60 s apart by default); the outputs are the same bits as without.
+    let d = tmp("scenario", "heartbeat");
+    let args = [
+        "--threads",
+        "1",
+        "scenario",
+        "box",
+        "--size",
+        "12",
+        "--loading",
+        "quasistatic",
+        "--samples",
+        "2",
+        "--strain",
+        "0.004",
+        "-o",
+    ];
+    let quiet = bin().args(args).arg(d.join("quiet")).output().unwrap();
+    assert!(quiet.status.success(), "{}", String::from_utf8_lossy(&quiet.stderr));
+    assert!(!String::from_utf8_lossy(&quiet.stderr).contains("relaxing ("));
+    let o = bin()
+        .env("CRUMPLE_HEARTBEAT_SECONDS", "0")
+        .args(args)
+        .arg(d.join("beat"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let beats: Vec<&str> = err.lines().filter(|l| l.starts_with("  relaxing (lbfgs): ")).collect();
+    // Two relaxations, each counting its evaluations from 1.
+    assert_eq!(
+        beats.iter().filter(|l| l.contains(": 1 force evaluations")).count(),
+        2,
+        "{err}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("beat").join("box.json")).unwrap()).unwrap();
+    assert_eq!(beats.len() as u64, json["result"]["steps"].as_u64().unwrap(), "{err}");
+    let last = beats.last().unwrap();
+    assert!(
+        last.contains("× the tolerance, energy ") && last.ends_with(" J"),
+        "{last}"
+    );
+    let n = visible_files(&d.join("quiet")).len();
+    assert_same_files(&d.join("quiet"), &d.join("beat"), n);
+    let _ = std::fs::remove_dir_all(d);
+}
+
 /// The names of the files in `dir` but hidden ones (an atomic write's
 /// temporary).
 fn visible_files(dir: &std::path::Path) -> Vec<String> {

@@ -430,13 +430,16 @@ pub fn relax(sim: &mut Simulation, f_tol: f64, max_iter: usize) -> FireResult {
         f_tol: f_tol / m,
         max_iter,
     };
+    let mut beat = crate::minimize::Heartbeat::new("fire", f_tol);
     let r = fire(&mut x, &mask, p, |xs, f| {
         sim.x.copy_from_slice(xs);
         sim.compute_forces();
         for (fi, si) in f.iter_mut().zip(&sim.f) {
             *fi = *si / m;
         }
-        sim.energies.potential()
+        let e = sim.energies.potential();
+        beat.tick(&sim.f, e);
+        e
     });
     sim.x = x;
     sim.v.iter_mut().for_each(|v| *v = DVec3::ZERO);
@@ -521,11 +524,14 @@ pub fn relax_with(sim: &mut Simulation, method: &str, f_tol: f64, max_iter: usiz
         }
     };
     let pc: Option<crate::minimize::Preconditioner> = if chol.is_some() { Some(&apply) } else { None };
+    let mut beat = crate::minimize::Heartbeat::new(method, f_tol);
     let r = lbfgs_preconditioned(&mut x, &mask, p, pc, |xs, f| {
         sim.x.copy_from_slice(xs);
         sim.compute_forces();
         f.copy_from_slice(&sim.f);
-        sim.energies.potential()
+        let e = sim.energies.potential();
+        beat.tick(f, e);
+        e
     });
     sim.x = x;
     sim.v.iter_mut().for_each(|v| *v = DVec3::ZERO);
