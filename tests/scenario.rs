@@ -992,11 +992,18 @@ fn an_imported_uv_sphere_between_plates_is_resolved_with_the_time_step_of_its_po
 }
 
 #[test]
-fn a_quasi_static_box_from_the_command_line_logs_each_relaxed_step() {
+fn a_quasi_static_box_from_the_command_line_logs_each_relaxed_step_and_its_long_relaxations() {
     // stderr is a pipe here: a line per step (the progress bar only on a
-    // terminal), ending at the strain asked for.
-    let o = bin()
-        .args([
+    // terminal), ending at the strain asked for. With
+    // CRUMPLE_HEARTBEAT_SECONDS=0, a progress line per force evaluation
+    // besides (60 s apart by default), and the outputs the same bits.
+    let d = tmp("scenario", "box-log");
+    let run = |heartbeat: bool, out: &str| {
+        let mut c = bin();
+        if heartbeat {
+            c.env("CRUMPLE_HEARTBEAT_SECONDS", "0");
+        }
+        let args = [
             "scenario",
             "box",
             "--size",
@@ -1005,54 +1012,27 @@ fn a_quasi_static_box_from_the_command_line_logs_each_relaxed_step() {
             "quasistatic",
             "--samples",
             "3",
-            "--strain",
-            "0.01",
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let err = String::from_utf8_lossy(&o.stderr);
+        ];
+        let o = c
+            .args(args)
+            .args(["--strain", "0.01", "-o"])
+            .arg(d.join(out))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let err = run(false, "quiet");
     let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("box quasi-static step")).collect();
     assert_eq!(lines.len(), 3, "{err}");
     assert!(lines[2].contains("step 3/3: ε = 0.01000"), "{err}");
-}
-
-#[test]
-fn a_long_relaxation_reports_its_progress_without_changing_the_run() {
-    // CRUMPLE_HEARTBEAT_SECONDS=0: a progress line per force evaluation
-    // (60 s apart by default); the outputs are the same bits as without.
-    let d = tmp("scenario", "heartbeat");
-    let args = [
-        "--threads",
-        "1",
-        "scenario",
-        "box",
-        "--size",
-        "12",
-        "--loading",
-        "quasistatic",
-        "--samples",
-        "2",
-        "--strain",
-        "0.004",
-        "-o",
-    ];
-    let quiet = bin().args(args).arg(d.join("quiet")).output().unwrap();
-    assert!(quiet.status.success(), "{}", String::from_utf8_lossy(&quiet.stderr));
-    assert!(!String::from_utf8_lossy(&quiet.stderr).contains("relaxing ("));
-    let o = bin()
-        .env("CRUMPLE_HEARTBEAT_SECONDS", "0")
-        .args(args)
-        .arg(d.join("beat"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("relaxing ("), "{err}");
+    let err = run(true, "beat");
     let beats: Vec<&str> = err.lines().filter(|l| l.starts_with("  relaxing (lbfgs): ")).collect();
-    // Two relaxations, each counting its evaluations from 1.
+    // Three relaxations, each counting its evaluations from 1.
     assert_eq!(
         beats.iter().filter(|l| l.contains(": 1 force evaluations")).count(),
-        2,
+        3,
         "{err}"
     );
     let json: serde_json::Value =
