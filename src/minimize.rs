@@ -598,6 +598,29 @@ mod tests {
     use super::*;
 
     #[test]
+    fn lbfgs_stops_before_its_limit_when_no_step_lowers_the_energy() {
+        // A force that is not −∇E (it points uphill, +∇E of E = ½|x|²):
+        // every step raises E, the line search fails along steepest
+        // descent too, and L-BFGS returns unconverged well before its
+        // limit (the scenarios then say that a larger limit will not help).
+        let mut x = vec![DVec3::new(1.0, -2.0, 0.5); 4];
+        let mask = vec![DVec3::ONE; 4];
+        let p = Lbfgs {
+            memory: 5,
+            max_step: 0.1,
+            f_tol: 1e-8,
+            max_iter: 10_000,
+        };
+        let r = lbfgs(&mut x, &mask, p, |xs, f| {
+            f.copy_from_slice(xs);
+            0.5 * xs.iter().map(|v| v.length_squared()).sum::<f64>()
+        });
+        assert!(!r.converged && r.iterations < 100, "{r:?}");
+        let e = 0.5 * x.iter().map(|v| v.length_squared()).sum::<f64>();
+        assert!((e - 0.5 * 4.0 * 5.25).abs() < 1e-12, "no step was taken: E = {e}");
+    }
+
+    #[test]
     fn lbfgs_preconditioned_by_the_exact_hessian_solves_a_stiff_chain_in_a_few_steps() {
         // E = ½ uᵀ(L + cI)u − bᵀu on a chain of 400 nodes: condition number
         // 4/c = 4·10⁴; with P = L + cI every direction is the Newton step's

@@ -1293,7 +1293,7 @@ fn a_d_cone_or_ridge_that_stops_part_way_writes_what_converged_and_exits_with_st
     assert_eq!(o.status.code(), Some(3), "{out}\n{err}");
     assert!(out.contains("STOPPED after 2 of 3 push depths"), "{out}");
     assert!(
-        err.contains("ε = 0.6") && err.contains("did not converge") && err.contains("--max-evals"),
+        err.contains("ε = 0.6") && err.contains("did not converge") && err.contains("--max-evals raises the limit"),
         "{err}"
     );
     // The two converged rows are the uninterrupted run's (seconds aside),
@@ -1387,7 +1387,10 @@ fn a_d_cone_or_ridge_that_stops_part_way_writes_what_converged_and_exits_with_st
     let (out, err) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
     assert_eq!(o.status.code(), Some(3), "{out}\n{err}");
     assert!(out.contains("STOPPED after 1 of 2 ridges"), "{out}");
-    assert!(err.contains("X/h = 40") && err.contains("did not converge"), "{err}");
+    assert!(
+        err.contains("X/h = 40") && err.contains("did not converge") && err.contains("--max-evals raises the limit"),
+        "{err}"
+    );
     assert_eq!(
         csv_rows_without(&part.join("ridge.csv"), None),
         csv_rows_without(&first.join("ridge.csv"), None)

@@ -902,11 +902,12 @@ pub fn run_until_failure(
         let seconds = clock.elapsed().as_secs_f64();
         if !q.converged {
             failure = Some(format!(
-                "d-cone at ε = {eps}: the relaxation ({}) did not converge in {} force evaluations (residual {:.2e} K/a, tolerance {:e}; --max-evals raises the limit)",
+                "d-cone at ε = {eps}: the relaxation ({}) did not converge in {} force evaluations (residual {:.2e} K/a, tolerance {:e}; {})",
                 o.minimizer,
                 q.iterations,
                 q.max_force / f_unit,
-                o.tolerance
+                o.tolerance,
+                super::why_unconverged(q.iterations, o.max_evals)
             ));
             break;
         }

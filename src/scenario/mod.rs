@@ -85,6 +85,20 @@ pub(crate) fn finish_with_state(
     }
 }
 
+/// The end of the error message of a relaxation that did not converge in
+/// `evaluations` force evaluations with the limit `max_evals`: at the
+/// limit, that `--max-evals` raises it; before it (L-BFGS whose line
+/// search found no lower energy even along the steepest-descent
+/// direction: the energy no longer resolves what the force asks), that a
+/// larger limit will not help.
+pub(crate) fn why_unconverged(evaluations: usize, max_evals: usize) -> &'static str {
+    if evaluations >= max_evals {
+        "--max-evals raises the limit"
+    } else {
+        "the minimiser stopped before the limit: its line search found no lower energy even along steepest descent, so a larger --max-evals will not help; a looser --tolerance or another --minimizer may"
+    }
+}
+
 /// Remove a state file and the temporary of an atomic write of it that a
 /// kill interrupted.
 pub(crate) fn remove_state(p: &std::path::Path) {
@@ -647,6 +661,16 @@ pub fn fit_line(x: &[f64], y: &[f64]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_unconverged_relaxation_says_whether_a_larger_limit_would_help() {
+        assert_eq!(why_unconverged(2000, 2000), "--max-evals raises the limit");
+        let early = why_unconverged(1999, 2000);
+        assert!(
+            early.contains("stopped before the limit") && early.contains("will not help"),
+            "{early}"
+        );
+    }
     use crate::forces::fd;
     use crate::lattice::keyed_uniform;
     use crate::mesh::shells::{closed_box, closed_can};

@@ -454,10 +454,11 @@ pub fn run_quasi_static(ratio: f64, o: &RidgeOptions) -> Result<(Ridge, RidgeRes
     let last = states.last().unwrap();
     if !last.converged {
         return Err(ScenarioError::Failed(format!(
-            "ridge X/h = {ratio}: the relaxation did not converge in {} force evaluations (residual {:.3e} K/a, tolerance {:e}; --max-evals raises the limit)",
-            o.max_evals,
+            "ridge X/h = {ratio}: the relaxation did not converge in {} force evaluations (residual {:.3e} K/a, tolerance {:e}; {})",
+            last.iterations,
             last.max_force / f_unit,
-            o.tolerance
+            o.tolerance,
+            super::why_unconverged(last.iterations, o.max_evals)
         )));
     }
     let evals = states.iter().map(|s| s.iterations + 1).sum();
