@@ -408,6 +408,19 @@ pub fn triangle_contacts(
     ))
 }
 
+/// The stiffness a node can feel from [`triangle_contacts`] (N/m), for
+/// the time-step bound: pressed between two layers, two faces of weight
+/// A/2 and its share as a triangle corner at the pressure modulus Y/h
+/// (A = √3 a²/2 the node's area), plus two edge barriers Y a²/h, as
+/// `crumple run`'s bound for its triangle contacts. (Until session 23 the
+/// shells used Y A/h², a unit slip: with h = 1 mm about 230× this at
+/// a = h, which made their dynamic time step about 7× smaller than
+/// needed.)
+pub fn triangle_contact_stiffness(y: f64, h: f64, a: f64) -> f64 {
+    let area_node = 3f64.sqrt() / 2.0 * a * a;
+    2.0 * area_node * y / h + 2.0 * y * a * a / h
+}
+
 /// The tools of a scenario simulation.
 pub fn tools(sim: &Simulation) -> &Tools {
     sim.confinement
@@ -661,6 +674,25 @@ pub fn fit_line(x: &[f64], y: &[f64]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_contact_stiffness_of_the_time_step_is_a_stiffness() {
+        // N/m: at a fixed a/h it scales with h as the spring constant
+        // √3 Y h/2 does (the slip Y A/h² did not scale at all), and at
+        // a = h it is (√3 + 2) Y h, 4.3 spring constants.
+        let (y, h) = (1e9, 1e-3);
+        for lambda in [0.1, 10.0] {
+            let r =
+                triangle_contact_stiffness(y, lambda * h, lambda * 2.0 * h) / triangle_contact_stiffness(y, h, 2.0 * h);
+            assert!((r - lambda).abs() < 1e-12 * lambda, "{r}");
+        }
+        let k = Lattice::new(y, h, 1000.0, h).spring_constant;
+        let ratio = triangle_contact_stiffness(y, h, h) / k;
+        assert!(
+            (ratio - (3f64.sqrt() + 2.0) * 2.0 / 3f64.sqrt()).abs() < 1e-12,
+            "{ratio}"
+        );
+    }
 
     #[test]
     fn an_unconverged_relaxation_says_whether_a_larger_limit_would_help() {

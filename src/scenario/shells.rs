@@ -674,9 +674,8 @@ pub fn run(
         }
     };
     let contact = o.contacts.then(|| super::triangle_contacts(&topo, &x0, y, h, a));
-    // Contacts add about the pressure stiffness of a node's area.
     let k_contact = if o.contacts {
-        y / h * 3f64.sqrt() / 2.0 * a * a / h
+        super::triangle_contact_stiffness(y, h, a)
     } else {
         0.0
     };
