@@ -757,11 +757,21 @@ pub fn run(
                 // As `crumple resume` restores a run: the integrator's
                 // state, the tools' drives, the contact lists; then the
                 // forces of the restored positions.
-                sim.v.copy_from_slice(&d.v);
-                (sim.step, sim.time) = (st.step, d.time);
                 let bad = |e: String| {
                     ScenarioError::Input(format!("the state {} cannot continue this run: {e}", path.display()))
                 };
+                // Its clock is its steps of this run's time step (a state
+                // of an older crumple, whose shells stepped 7× shorter
+                // until session 23, is not).
+                let expected = st.step as f64 * dt;
+                if (d.time - expected).abs() > 1e-6 * expected.max(dt) {
+                    return Err(bad(format!(
+                        "it was written with another time step ({} steps in {:e} s, this run's step {dt:e} s): --overwrite starts afresh",
+                        st.step, d.time
+                    )));
+                }
+                sim.v.copy_from_slice(&d.v);
+                (sim.step, sim.time) = (st.step, d.time);
                 if let Some(c) = sim.confinement.as_mut() {
                     c.restore_state(&d.tools).map_err(bad)?;
                 }
