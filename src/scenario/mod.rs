@@ -56,7 +56,8 @@ pub enum ScenarioError {
 /// folder): complete (`failure` None), the report, and the state and the
 /// temporary of an atomic write a kill interrupted are removed; stopped,
 /// the [`stopped_part_way`] error, saying that the state stays and that
-/// `--resume` (with a larger --max-evals) continues.
+/// `--resume` continues (with a larger --max-evals where the limit, not
+/// the minimiser, stopped it: see [`why_unconverged`]).
 pub(crate) fn finish_with_state(
     report: String,
     failure: Option<String>,
@@ -75,7 +76,7 @@ pub(crate) fn finish_with_state(
         Some(why) => {
             let why = match state {
                 Some(p) => format!(
-                    "{why}; {} keeps the converged ones: the same command with --resume (and a larger --max-evals) continues",
+                    "{why}; {} keeps the converged ones: the same command with --resume continues (with a larger --max-evals where the limit stopped it)",
                     p.display()
                 ),
                 None => why,
