@@ -340,6 +340,12 @@ struct ShellArgs {
     /// Cans: lids (closed can between plates), clamped (open wall, two end rings held at each end), hinged (one ring held) or glued (the lids' nodes held).
     #[arg(long, default_value = "lids")]
     ends: String,
+    /// Sheet model: seung (springs and hinges) or beam (the thesis' beam elements, isotropic_plate section, ν = 1/3, elastic; quasi-static steps are relaxed over positions and rotations).
+    #[arg(long, default_value = "seung")]
+    model: String,
+    /// Beam sheets: the beams' section, isotropic_plate (the Kirchhoff plate of Y, h, ν = 1/3), thesis (eq. 3.3 literally: bending stiffness 1.69×, in-plane 1.35× the plate's) or plate_calibrated.
+    #[arg(long, default_value = "isotropic_plate")]
+    section: String,
     /// Output folder (none: print only).
     #[arg(short, long)]
     out: Option<PathBuf>,
@@ -510,6 +516,8 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
                 max_evals: a.max_evals,
                 minimizer: a.minimizer,
                 ends: a.ends,
+                model: a.model,
+                section: a.section,
                 progress: true,
                 ..d
             };

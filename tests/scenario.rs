@@ -182,6 +182,152 @@ fn a_tall_can_collapses_into_a_two_tier_diamond_pattern() {
     assert!(w.bands[1][2] > 1.0 && w.bands[8][2] > 1.0, "{w:?}");
 }
 
+/// `--model beam`: the clamped can (R/h = 10, H = 2R, a = h) as a beam
+/// sheet of the isotropic_plate section carries the classical load; with
+/// the thesis' own section (eq. 3.3 literally) its membrane stiffness is
+/// larger by the section's in-plane modulus and its peak by about the root
+/// of the product of its in-plane and bending moduli, as the classical
+/// load 4π√(Y_2D κ) says. A dynamic beam box keeps its energy books.
+#[test]
+fn beam_shells_carry_the_classical_load_and_the_thesis_section_scales_it_by_its_moduli() {
+    use crumple::beam::Section;
+    let run = |section: &str| {
+        let o = ShellOptions {
+            size: 10.0,
+            strain: 0.1,
+            samples: 20,
+            loading: "quasistatic".into(),
+            ends: "clamped".into(),
+            model: "beam".into(),
+            section: section.into(),
+            ..ShellOptions::can()
+        };
+        let r = shells::run(&o, |_, _, _| {}).unwrap();
+        assert_eq!(r.unconverged, 0, "{section}");
+        for s in &r.samples {
+            assert!(
+                (s.top - s.base).abs() < 1e-3 * r.peak_force,
+                "{section}: {} vs {}",
+                s.top,
+                s.base
+            );
+        }
+        r
+    };
+    let (iso, thesis) = (run("isotropic_plate"), run("thesis"));
+    // Measured 0.938 of 2πRhY (the Seung wall 0.984): beams of a = h are
+    // shear-soft (φ = 2(1+ν)(h/a)² = 2.7); at a = h/2 (R/h = 20) 1.010.
+    let k = iso.stiffness / iso.membrane_stiffness;
+    assert!((k - 1.0).abs() < 0.08, "isotropic_plate: stiffness / membrane = {k}");
+    // Measured 3.780 Y h² = 0.982 F_c at ε = 0.09.
+    let p = iso.peak_force / iso.reference_peak;
+    assert!(p > 0.9 && p < 1.1, "isotropic_plate: peak {} = {p} F_c", iso.peak_force);
+    let (h, young, nu) = (1.0, 1.0, 1.0 / 3.0);
+    let moduli = |s: Section| {
+        (
+            s.lattice_inplane_moduli(h, young, nu).0,
+            s.lattice_bending_modulus(h, young, nu),
+        )
+    };
+    let (y_iso, k_iso) = moduli(Section::isotropic_plate(h, h));
+    let (y_th, k_th) = moduli(Section::thesis(h, h));
+    // Measured: stiffness ratio 1.359 (moduli 1.347), peak ratio 1.430
+    // (√ of the moduli 1.37).
+    let stiff = thesis.stiffness / iso.stiffness;
+    assert!(
+        (stiff / (y_th / y_iso) - 1.0).abs() < 0.03,
+        "stiffness ratio {stiff} vs {}",
+        y_th / y_iso
+    );
+    let peak = thesis.peak_force / iso.peak_force;
+    let expected = (y_th * k_th / (y_iso * k_iso)).sqrt();
+    assert!(expected > 1.3, "{expected}");
+    assert!((peak / expected - 1.0).abs() < 0.08, "peak ratio {peak} vs {expected}");
+    // Dynamic beam box (measured: books 7.4e-5, stiffness 1.019, peak 3.23).
+    let o = ShellOptions {
+        size: 12.0,
+        strain: 0.1,
+        model: "beam".into(),
+        ..ShellOptions::cube()
+    };
+    let r = shells::run(&o, |_, _, _| {}).unwrap();
+    assert!(r.balance_error < 1e-3, "books {}", r.balance_error);
+    let k = r.stiffness / r.membrane_stiffness;
+    assert!((k - 1.0).abs() < 0.1, "beam box stiffness / 4LhY = {k}");
+    assert!(r.peak_force > 1.5 && r.peak_force < 5.0, "{}", r.peak_force);
+}
+
+/// A beam shell's state keeps its orientations (and, dynamically, angular
+/// velocities): a run stopped part way (a panic at its second snapshot)
+/// continues from its state file to the uninterrupted run's samples, bit
+/// for bit, quasi-statically and dynamically.
+#[test]
+fn a_beam_shell_stopped_part_way_resumes_to_the_same_bits() {
+    let d = tmp("scenario", "beam_resume");
+    std::fs::create_dir_all(&d).unwrap();
+    for (loading, samples) in [("quasistatic", 8), ("dynamic", 40)] {
+        let state = d.join(format!("{loading}.bin"));
+        let o = ShellOptions {
+            size: 10.0,
+            strain: 0.04,
+            samples,
+            loading: loading.into(),
+            model: "beam".into(),
+            state_file: Some(state.clone()),
+            ..ShellOptions::can()
+        };
+        let plain = ShellOptions {
+            state_file: None,
+            ..o.clone()
+        };
+        let full = shells::run(&plain, |_, _, _| {}).unwrap();
+        let mut seen = 0;
+        let stopped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            shells::run(&o, |_, _, _| {
+                seen += 1;
+                if seen == 2 {
+                    panic!("stopped at the second snapshot (on purpose)");
+                }
+            })
+        }));
+        assert!(stopped.is_err() && state.exists(), "{loading}");
+        let bytes = std::fs::read(&state).unwrap();
+        // The run continues from the state: with its work book (the f64
+        // after the magic, the options and five counts) changed, the
+        // resumed samples' work differs from the uninterrupted run's.
+        let len = u64::from_le_bytes(bytes[8..16].try_into().unwrap()) as usize;
+        let at = 16 + len + 40;
+        let mut altered = bytes.clone();
+        let work = f64::from_le_bytes(altered[at..at + 8].try_into().unwrap()) + 1.0;
+        altered[at..at + 8].copy_from_slice(&work.to_le_bytes());
+        std::fs::write(&state, &altered).unwrap();
+        let other = shells::run(&o, |_, _, _| {}).unwrap();
+        let last = |r: &shells::ShellResult| r.samples.last().unwrap().work;
+        assert!(
+            (last(&other) - last(&full) - 1.0).abs() < 1e-9 * last(&full).abs().max(1.0),
+            "{loading}: the state was not read"
+        );
+        std::fs::write(&state, &bytes).unwrap();
+        let resumed = shells::run(&o, |_, _, _| {}).unwrap();
+        assert_eq!(
+            format!("{:?}", resumed.samples),
+            format!("{:?}", full.samples),
+            "{loading}"
+        );
+        assert!(resumed.samples.len() >= samples, "{loading}");
+        // A Seung run does not take a beam run's state (other options).
+        let seung = ShellOptions {
+            model: "seung".into(),
+            ..o.clone()
+        };
+        assert!(
+            shells::run(&seung, |_, _, _| {}).is_err(),
+            "{loading}: a beam state read by a Seung run"
+        );
+    }
+    let _ = std::fs::remove_dir_all(d);
+}
+
 #[test]
 fn box_between_plates_peaks_later_than_the_can() {
     let o = ShellOptions {

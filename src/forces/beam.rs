@@ -62,6 +62,28 @@ pub fn params(
     p
 }
 
+/// The generalised force conjugate to a rotation vector θ for a moment
+/// `m` (world frame): with orientations q = exp(θ) q₀, E(θ) has the
+/// gradient −J_l(θ)ᵀ m, where J_l(θ) = I + (1 − cos φ)/φ² [θ]× +
+/// (φ − sin φ)/φ³ [θ]×² (φ = |θ|) is the left Jacobian of SO(3),
+/// exp(θ + δθ) = exp(J_l δθ) exp(θ) to first order, and m = −∂E/∂φ for a
+/// small world-frame turn q ← exp(φ) q (the integrator's drift). Returns
+/// J_l(θ)ᵀ m = m − c₁ θ × m + c₂ θ × (θ × m); series for φ < 0.05.
+pub fn rotation_vector_force(theta: DVec3, m: DVec3) -> DVec3 {
+    let t2 = theta.length_squared();
+    let (c1, c2) = if t2 < 0.0025 {
+        (
+            0.5 - t2 * (1.0 / 24.0 - t2 * (1.0 / 720.0 - t2 / 40320.0)),
+            1.0 / 6.0 - t2 * (1.0 / 120.0 - t2 * (1.0 / 5040.0 - t2 / 362880.0)),
+        )
+    } else {
+        let t = t2.sqrt();
+        ((1.0 - t.cos()) / t2, (t - t.sin()) / (t2 * t))
+    };
+    let txm = theta.cross(m);
+    m - c1 * txm + c2 * theta.cross(txm)
+}
+
 pub struct BeamTerm {
     pub sheet: BeamSheet,
     /// Orientations `[w, x, y, z]`, body z = sheet normal.
@@ -427,6 +449,57 @@ mod tests {
         let (f1, m1) = fm(&mut t, &x);
         let (ef, em) = fd_errors(&mut t, &x);
         [max_len(&f0) / max_len(&f1), max_len(&m0) / max_len(&m1), ef, em]
+    }
+
+    /// E(θ) = E(exp(θ) q₀) of a deformed sheet has the gradient
+    /// −J_l(θ)ᵀ M ([`rotation_vector_force`]) at rotation vectors of up to
+    /// about 1.5 rad, and also near θ = 0 (the series branch); a wrong
+    /// Jacobian (the moment alone) is caught by the same check.
+    #[test]
+    fn the_rotation_vector_force_is_the_gradient_in_exponential_coordinates() {
+        let (x0, tri, edges) = flat();
+        let mut t = BeamTerm::new(&x0, &tri, &edges, params(Section::isotropic_plate(A, A)));
+        let x: Vec<DVec3> = x0
+            .iter()
+            .enumerate()
+            .map(|(i, p)| *p + rnd(3, i) * (0.05 * A))
+            .collect();
+        let q0: Vec<Quat> = (0..x.len()).map(|i| qexp((rnd(4, i) * 0.3).to_array())).collect();
+        let energy = |t: &BeamTerm, th: &[DVec3]| {
+            let q: Vec<Quat> = th.iter().zip(&q0).map(|(a, q)| qmul(qexp(a.to_array()), *q)).collect();
+            t.sheet.energy(as_arrays(&x), &q).total()
+        };
+        for (scale, nodes) in [(1.5, [3usize, 40, 70]), (0.02, [5, 41, 60]), (1e-5, [7, 8, 9])] {
+            let th: Vec<DVec3> = (0..x.len()).map(|i| rnd(5, i) * scale).collect();
+            for (q, (a, r)) in t.q.iter_mut().zip(th.iter().zip(&q0)) {
+                *q = qmul(qexp(a.to_array()), *r);
+            }
+            let (_, m) = fm(&mut t, &x);
+            let (mut err, mut err_plain, mut big) = (0.0f64, 0.0f64, 0.0f64);
+            for &i in &nodes {
+                let g = rotation_vector_force(th[i], m[i]);
+                for c in 0..3 {
+                    let hs = 1e-6;
+                    let mut p = th.clone();
+                    p[i][c] += hs;
+                    let ep = energy(&t, &p);
+                    p[i][c] -= 2.0 * hs;
+                    let fd = -(ep - energy(&t, &p)) / (2.0 * hs);
+                    err = err.max((fd - g[c]).abs());
+                    err_plain = err_plain.max((fd - m[i][c]).abs());
+                    big = big.max(g[c].abs());
+                }
+            }
+            println!(
+                "|θ| ≲ {scale}: FD error {:.1e}, moment alone {:.1e} (of {big:.2e})",
+                err / big,
+                err_plain / big
+            );
+            assert!(err < 1e-6 * big, "scale {scale}: {err:e} of {big:e}");
+            if scale > 1.0 {
+                assert!(err_plain > 0.05 * big, "the plain moment should be wrong at |θ| ~ 1");
+            }
+        }
     }
 
     #[test]

@@ -529,42 +529,93 @@ pub(crate) fn check_minimizer(name: &str) -> Result<(), ScenarioError> {
 /// total potential energy, elastic + tools + contacts, 20 correction
 /// pairs, steps capped at `max_step` per node. Stop when the largest force
 /// component is below `f_tol` (N) or after `max_iter` force evaluations;
-/// velocities are zeroed; `iterations` = force evaluations. A beam sheet is
-/// always relaxed by [`relax_beam`] (L-BFGS here does not move the
-/// rotations).
+/// velocities are zeroed; `iterations` = force evaluations.
+///
+/// An elastic beam sheet is minimised over positions and rotations: each
+/// node's orientation is q = exp(θ) q₀ from its orientation q₀ at the
+/// start, and L-BFGS moves a·θ (a the lattice constant, so a rotation is a
+/// length) with the exact conjugate force J_l(θ)ᵀ M / a
+/// ([`crate::forces::beam::rotation_vector_force`]); the preconditioner
+/// acts on both halves alike. It stops when, besides the forces, the
+/// largest moment component is below `f_tol · a` (as [`relax_beam`]):
+/// where the minimiser's test in θ passes but the moments' does not, it
+/// starts again from the orientations reached (θ = 0, where the two
+/// agree). `max_force` is the larger of the largest force and moment / a.
+/// A plastic beam sheet is always relaxed by [`relax_beam`] (its return
+/// mapping follows the path).
 pub fn relax_with(sim: &mut Simulation, method: &str, f_tol: f64, max_iter: usize, max_step: f64) -> FireResult {
-    if !method.starts_with("lbfgs") || sim.beam.is_some() {
+    let plastic = sim.beam.as_ref().is_some_and(|b| b.sheet.is_plastic());
+    if !method.starts_with("lbfgs") || plastic {
         return relax(sim, f_tol, max_iter);
     }
-    let mut x = sim.x.clone();
-    let mask = vec![DVec3::ONE; x.len()];
-    let p = Lbfgs {
-        memory: 20,
-        max_step,
-        f_tol,
-        max_iter,
-    };
+    let n = sim.nodes();
     let chol = (method == "lbfgs-laplacian")
-        .then(|| crate::sparse::LaplacianCholesky::new(x.len(), &sim.topo.edges, &sim.x0, PRECONDITIONER_SHIFT));
+        .then(|| crate::sparse::LaplacianCholesky::new(n, &sim.topo.edges, &sim.x0, PRECONDITIONER_SHIFT));
     let apply = |r: &mut [DVec3]| {
         if let Some(c) = &chol {
-            c.solve(r)
+            for part in r.chunks_mut(n) {
+                c.solve(part)
+            }
         }
     };
     let pc: Option<crate::minimize::Preconditioner> = if chol.is_some() { Some(&apply) } else { None };
+    let a = sim.beam.as_ref().map_or(1.0, |b| b.sheet.params.lattice_constant);
     let mut beat = crate::minimize::Heartbeat::new(method, f_tol);
-    let r = lbfgs_preconditioned(&mut x, &mask, p, pc, |xs, f| {
-        sim.x.copy_from_slice(xs);
+    let mut total = 0;
+    loop {
+        // Positions, then (beam sheets) a·θ from the orientations now.
+        let q0 = sim.beam.as_ref().map(|b| b.q.clone()).unwrap_or_default();
+        let mut z = sim.x.clone();
+        z.resize(n + q0.len(), DVec3::ZERO);
+        let mask = vec![DVec3::ONE; z.len()];
+        let p = Lbfgs {
+            memory: 20,
+            max_step,
+            f_tol,
+            max_iter: max_iter - total,
+        };
+        let set = |sim: &mut Simulation, zs: &[DVec3]| {
+            sim.x.copy_from_slice(&zs[..n]);
+            if let Some(b) = sim.beam.as_mut() {
+                use crate::beam::math::{qexp, qmul, qnormalize};
+                for ((q, q0), u) in b.q.iter_mut().zip(&q0).zip(&zs[n..]) {
+                    *q = qnormalize(qmul(qexp((*u / a).to_array()), *q0));
+                }
+            }
+        };
+        let r = lbfgs_preconditioned(&mut z, &mask, p, pc, |zs, f| {
+            set(sim, zs);
+            sim.compute_forces();
+            f[..n].copy_from_slice(&sim.f);
+            if let Some(b) = &sim.beam {
+                for ((g, u), m) in f[n..].iter_mut().zip(&zs[n..]).zip(&b.m) {
+                    *g = crate::forces::beam::rotation_vector_force(*u / a, *m) / a;
+                }
+            }
+            let e = sim.energies.potential();
+            beat.tick(f, e);
+            e
+        });
+        set(sim, &z);
+        sim.v.iter_mut().for_each(|v| *v = DVec3::ZERO);
         sim.compute_forces();
-        f.copy_from_slice(&sim.f);
-        let e = sim.energies.potential();
-        beat.tick(f, e);
-        e
-    });
-    sim.x = x;
-    sim.v.iter_mut().for_each(|v| *v = DVec3::ZERO);
-    sim.compute_forces();
-    r
+        total += r.iterations;
+        let Some(b) = sim.beam.as_mut() else {
+            return r;
+        };
+        b.w.iter_mut().for_each(|w| *w = DVec3::ZERO);
+        let big = |v: &[DVec3]| v.iter().map(|c| c.abs().max_element()).fold(0.0, f64::max);
+        let residual = big(&sim.f).max(big(&b.m) / a);
+        let converged = r.converged && residual < f_tol;
+        if converged || !r.converged || !r.energy.is_finite() || total >= max_iter {
+            return FireResult {
+                iterations: total,
+                max_force: residual,
+                converged,
+                ..r
+            };
+        }
+    }
 }
 
 /// Move the protocol time of the simulation and of its tools together to
@@ -588,9 +639,10 @@ pub struct QsState {
 
 /// Quasi-static loading: set the protocol time to each of `times` in turn
 /// and relax by `method` ([`relax_with`]; "fire": [`relax`], FIRE on the
-/// positions of a Seung sheet; a beam sheet always by the dynamical FIRE on
-/// positions and rotations, its plastic state committed once per
-/// increment; L-BFGS steps capped at `max_step`); `observe` sees the
+/// positions of a Seung sheet, by the dynamical FIRE on positions and
+/// rotations for a beam sheet; a plastic beam sheet always by the
+/// dynamical FIRE, its plastic state committed once per increment; L-BFGS
+/// steps capped at `max_step`); `observe` sees the
 /// relaxed simulation after each increment.
 pub fn quasi_static(
     sim: &mut Simulation,
@@ -745,6 +797,61 @@ mod tests {
                 let err = fd::max_rel_error(t.as_mut(), &x, &nodes, 1e-8);
                 assert!(err < 1e-5, "{}: relative error {err}", t.name());
             }
+        }
+    }
+
+    /// The beam sheet of the generated box and can (`--model beam`) is
+    /// stress-free in its rest shape (forces and moments at rest ≪ those of
+    /// a small deformation), and a rigid turn of positions and
+    /// orientations together costs no energy.
+    #[test]
+    fn generated_box_and_can_as_beam_sheets_are_stress_free_at_rest_and_under_a_rigid_turn() {
+        use crate::beam::math::{qexp, qmul};
+        use crate::forces::beam::{BeamTerm, params, section_by_name};
+        let (h, a) = (0.01, 0.02);
+        let lat = Lattice::new(1e9, h, 1000.0, a);
+        for mesh in [
+            closed_box([0.2, 0.16, 0.12], a).unwrap().mesh,
+            closed_can(0.1, 0.15, a).unwrap().mesh,
+        ] {
+            let (topo, x0) = shell_topology(&mesh);
+            let sec = section_by_name("isotropic_plate", a, h).unwrap();
+            let p = params(a, h, 1e9, 1.0 / 3.0, sec, None, lat.node_mass);
+            let mut b = BeamTerm::new(&x0, &topo.triangles, &topo.edges, p);
+            let eval = |b: &mut BeamTerm, x: &[DVec3]| {
+                let mut f = vec![DVec3::ZERO; x.len()];
+                let (st, be, _) = b.evaluate(x, &mut f, false);
+                (st + be, largest(&f), largest(&b.m))
+            };
+            let (e0, f0, m0) = eval(&mut b, &x0);
+            let q_rest = b.q.clone();
+            let x: Vec<DVec3> = x0
+                .iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    let i = i as u64;
+                    *p + DVec3::new(keyed_uniform(1, 0, i), keyed_uniform(1, 1, i), keyed_uniform(1, 2, i)) * 2e-4
+                })
+                .collect();
+            let (e1, f1, m1) = eval(&mut b, &x);
+            // A rigid turn by 0.7 rad about (1, 2, 3).
+            let th = DVec3::new(1.0, 2.0, 3.0).normalize() * 0.7;
+            let r = glam::DQuat::from_scaled_axis(th);
+            let turned: Vec<DVec3> = x0.iter().map(|p| r * *p).collect();
+            b.q = q_rest.iter().map(|q| qmul(qexp(th.to_array()), *q)).collect();
+            let (e2, f2, m2) = eval(&mut b, &turned);
+            eprintln!(
+                "{} nodes: rest E {e0:.1e} J |F| {f0:.1e} |M| {m0:.1e}; deformed {e1:.2e}, {f1:.2e}, {m1:.2e}; turned {e2:.1e}, {f2:.1e}, {m2:.1e}",
+                x0.len()
+            );
+            assert!(
+                e0.abs() < 1e-12 * e1 && f0 < 1e-9 * f1 && m0 < 1e-9 * m1,
+                "rest: {e0} {f0} {m0}"
+            );
+            assert!(
+                e2.abs() < 1e-9 * e1 && f2 < 1e-6 * f1 && m2 < 1e-6 * m1,
+                "turned: {e2} {f2} {m2}"
+            );
         }
     }
 
@@ -1096,6 +1203,66 @@ mod tests {
             "{} vs {e_all}",
             sim.energies.potential()
         );
+    }
+
+    /// L-BFGS on positions and rotation vectors (plain and preconditioned)
+    /// finds the held strip's equilibrium that FIRE finds, in fewer force
+    /// evaluations, with forces and moments below the tolerance; a
+    /// randomly turned and moved patch returns to rest.
+    #[test]
+    fn lbfgs_relaxes_a_beam_sheet_over_its_rotations_to_the_fire_equilibrium() {
+        let (mut fire, lat) = held_strip(None);
+        let a = lat.lattice_constant;
+        let tol = 1e-8 * lat.hinge_constant / a;
+        let rf = relax(&mut fire, tol, 200_000);
+        assert!(rf.converged, "{rf:?}");
+        let e_fire = fire.energies.potential();
+        for method in ["lbfgs", "lbfgs-laplacian"] {
+            let (mut sim, _) = held_strip(None);
+            let r = relax_with(&mut sim, method, tol, 200_000, 0.25 * a);
+            let b = sim.beam.as_ref().unwrap();
+            let (f, mo) = (largest(&sim.f), largest(&b.m));
+            let dx = sim
+                .x
+                .iter()
+                .zip(&fire.x)
+                .map(|(p, q)| (*p - *q).length())
+                .fold(0.0, f64::max);
+            // The body normals (a node's spin about its normal is a zero
+            // mode of the isotropic_plate section: not compared).
+            use crate::beam::math::qaxis_z;
+            let dq =
+                b.q.iter()
+                    .zip(&fire.beam.as_ref().unwrap().q)
+                    .map(|(p, q)| DVec3::from_array(qaxis_z(*p)).angle_between(DVec3::from_array(qaxis_z(*q))))
+                    .fold(0.0, f64::max);
+            let e = sim.energies.potential();
+            eprintln!(
+                "{method}: {} force evaluations (FIRE {}), E {e:.6e} (FIRE {e_fire:.6e}) J, |Δx| {dx:.1e} m, normals {dq:.1e} rad",
+                r.iterations, rf.iterations
+            );
+            assert!(r.converged, "{method}: {r:?}");
+            assert!(f < tol && mo < tol * a, "{method}: force {f:e}, moment {mo:e}");
+            assert!((r.max_force - f.max(mo / a)).abs() <= 1e-12 * r.max_force, "{r:?}");
+            assert!((e - e_fire).abs() < 1e-9 * e_fire, "{method}: {e} vs {e_fire}");
+            assert!(dx < 1e-6 * a && dq < 1e-6, "{method}: {dx:e} {dq:e}");
+            assert!(sim.v.iter().chain(&b.w).all(|v| *v == DVec3::ZERO));
+        }
+        // Turned by up to 0.5 rad per node and moved: back to rest.
+        let (topo, lat, x0, x) = jittered_patch(4, DVec3::ONE);
+        let mut sim = beam_sim(topo, x0.clone(), x, &lat, None);
+        for (i, q) in sim.beam.as_mut().unwrap().q.iter_mut().enumerate() {
+            let i = i as u64;
+            let th = [keyed_uniform(5, 0, i), keyed_uniform(5, 1, i), keyed_uniform(5, 2, i)].map(|c| 0.5 * c);
+            *q = crate::beam::math::qmul(crate::beam::math::qexp(th), *q);
+        }
+        sim.compute_forces();
+        let e0 = sim.energies.potential();
+        let tol = 1e-9 * lat.hinge_constant / lat.lattice_constant;
+        let r = relax_with(&mut sim, "lbfgs-laplacian", tol, 200_000, 0.25 * lat.lattice_constant);
+        let e = sim.energies.potential();
+        eprintln!("patch: E {e0:.3e} -> {e:.3e} J in {} force evaluations", r.iterations);
+        assert!(r.converged && e < 1e-12 * e0, "{r:?}, E {e:e} of {e0:e}");
     }
 
     #[test]

@@ -12,8 +12,9 @@
 //! The reported energy is the sheet's elastic energy minus that of the
 //! elements carried rigidly by the clamps (a constant of the set-up).
 //! Loading: quasi-static (the bend angle in `increments` steps, FIRE after
-//! each; for beam sheets the dynamical FIRE, which also turns the node
-//! orientations and, for a plastic sheet, yields along its path) and/or dynamic (the clamps turn at a constant rate over `ramp`
+//! each, or L-BFGS; for beam sheets FIRE is the dynamical FIRE, which also
+//! turns the node orientations, and a plastic sheet, which yields along its
+//! path, is always relaxed so) and/or dynamic (the clamps turn at a constant rate over `ramp`
 //! bending times τ = X²/√(κ/ρh), then hold with damping until the
 //! energy has settled), which gives the inertial error of a finite rate
 //! and the ratio of force evaluations.
@@ -57,9 +58,10 @@ pub struct RidgeOptions {
     /// increment.
     #[arg(long, default_value_t = 2_000_000)]
     pub max_evals: usize,
-    /// Quasi-static loading of a Seung sheet: the minimiser, fire, lbfgs or
-    /// lbfgs-laplacian (L-BFGS preconditioned by the sheet's graph
-    /// Laplacian); a beam sheet is always relaxed by the dynamical FIRE.
+    /// Quasi-static loading: the minimiser, fire, lbfgs or lbfgs-laplacian
+    /// (L-BFGS preconditioned by the sheet's graph Laplacian; an elastic
+    /// beam sheet over positions and rotations); a plastic beam sheet is
+    /// always relaxed by the dynamical FIRE.
     #[arg(long, default_value = "fire")]
     pub minimizer: String,
     /// Dynamic loading: ramp time in bending times τ = X²/√(κ/ρh).
@@ -74,7 +76,7 @@ pub struct RidgeOptions {
     pub clamp_columns: usize,
     /// Sheet model: seung (springs and hinges) or beam (the thesis' beam
     /// elements, isotropic_plate section; quasi-static loading relaxes
-    /// positions and rotations by the dynamical FIRE).
+    /// positions and rotations).
     #[arg(long, default_value = "seung")]
     pub model: String,
     /// Elasto-plastic beam sheet: yield stress σ_y/Y (the thesis' fig. 4.1

@@ -99,6 +99,17 @@ pub struct ShellOptions {
     /// and hinge) or "continuum" (membrane and plate bending per triangle,
     /// [`crate::forces::continuum_terms`]).
     pub elasticity: String,
+    /// Generated shells: "seung" (springs and hinges) or "beam" (the
+    /// thesis' beam elements, the model of its appendix A: isotropic_plate
+    /// section, ν = 1/3, elastic; [`crate::forces::beam::BeamTerm`] with
+    /// the generated mesh as rest shape).
+    pub model: String,
+    /// Beam sheets: the beams' cross-section, "isotropic_plate" (the
+    /// Kirchhoff plate of Y, h, ν = 1/3: κ = Y h³/(12(1 − ν²)), bending
+    /// Poisson ratio 1/3, Y_2D = Y h), "thesis" (eq. 3.3 literally: κ 1.69×
+    /// and Y_2D 1.35× those) or "plate_calibrated"
+    /// ([`crate::forces::beam::section_by_name`]).
+    pub section: String,
 }
 
 impl ShellOptions {
@@ -124,6 +135,8 @@ impl ShellOptions {
             state_file: None,
             ends: "lids".into(),
             elasticity: "lattice".into(),
+            model: "seung".into(),
+            section: "isotropic_plate".into(),
         }
     }
     pub fn cube() -> Self {
@@ -243,6 +256,8 @@ struct QuasiStaticState<'a> {
     /// The plates' (or clamps') work books ([`crate::tools::Tools::books`]).
     tool_books: [f64; 3],
     x: Cow<'a, [DVec3]>,
+    /// Beam sheets: the node orientations (after `x` in the file).
+    rotations: Option<Cow<'a, [crate::beam::math::Quat]>>,
     samples: Cow<'a, [ShellSample]>,
     /// The snapshots so far: strain and positions.
     snapshots: Cow<'a, [(f64, Vec<DVec3>)]>,
@@ -255,6 +270,8 @@ struct QuasiStaticState<'a> {
 /// contact lists' build positions, rebuild count and extra state.
 struct DynamicTail<'a> {
     v: Cow<'a, [DVec3]>,
+    /// Beam sheets: the angular velocities (after `v` in the file).
+    spin: Option<Cow<'a, [DVec3]>>,
     time: f64,
     tools: Vec<f64>,
     contact_x_build: Vec<DVec3>,
@@ -266,7 +283,11 @@ const STATE_MAGIC: &[u8; 8] = b"CRQSTAT1";
 
 /// Options added after state files were first written, with the value
 /// every earlier run had: a state file without the key was written with it.
-const ADDED_OPTIONS: [(&str, &str); 1] = [("minimizer", "lbfgs")];
+const ADDED_OPTIONS: [(&str, &str); 3] = [
+    ("minimizer", "lbfgs"),
+    ("model", "seung"),
+    ("section", "isotropic_plate"),
+];
 
 /// Whether a state file's options are this run's ([`super::same_options`]).
 fn same_options(saved: &str, options: &str) -> bool {
@@ -295,6 +316,11 @@ impl QuasiStaticState<'_> {
         f(self.dissipated);
         self.tool_books.iter().for_each(|&v| f(v));
         self.x.iter().flat_map(|p| p.to_array()).for_each(&mut f);
+        self.rotations
+            .iter()
+            .flat_map(|q| q.iter())
+            .flatten()
+            .for_each(|&v| f(v));
         self.samples.iter().flat_map(sample_row).for_each(&mut f);
         for (strain, x) in self.snapshots.iter() {
             f(*strain);
@@ -313,6 +339,11 @@ impl QuasiStaticState<'_> {
             let mut f = |v: f64| b.extend_from_slice(&v.to_le_bytes());
             f(d.time);
             d.v.iter().flat_map(|p| p.to_array()).for_each(&mut f);
+            d.spin
+                .iter()
+                .flat_map(|w| w.iter())
+                .flat_map(|p| p.to_array())
+                .for_each(&mut f);
             d.tools.iter().for_each(|&v| f(v));
             d.contact_x_build.iter().flat_map(|p| p.to_array()).for_each(&mut f);
             d.contact_extra.iter().for_each(|&v| f(v));
@@ -320,8 +351,9 @@ impl QuasiStaticState<'_> {
         b
     }
 
-    /// The state, or why it cannot continue this run (`options`, `nodes`).
-    fn from_bytes(b: &[u8], options: &str, nodes: usize) -> Result<Self, String> {
+    /// The state, or why it cannot continue this run (`options`, `nodes`;
+    /// `beam`: a beam sheet's, with orientations and angular velocities).
+    fn from_bytes(b: &[u8], options: &str, nodes: usize, beam: bool) -> Result<Self, String> {
         let bad = || "not a quasi-static state file of crumple (or truncated)".to_string();
         let at = std::cell::Cell::new(0usize);
         let take = |n: usize| -> Result<&[u8], String> {
@@ -355,6 +387,14 @@ impl QuasiStaticState<'_> {
         let (work, dissipated) = (f()?, f()?);
         let tool_books = [f()?, f()?, f()?];
         let x = points(&mut f)?;
+        let rotations = if beam {
+            let q = (0..n)
+                .map(|_| Ok([f()?, f()?, f()?, f()?]))
+                .collect::<Result<Vec<crate::beam::math::Quat>, String>>()?;
+            Some(Cow::Owned(q))
+        } else {
+            None
+        };
         let mut samples = Vec::with_capacity(ns as usize);
         for _ in 0..ns {
             let r = (0..16).map(|_| f()).collect::<Result<Vec<f64>, String>>()?;
@@ -374,6 +414,7 @@ impl QuasiStaticState<'_> {
             let mut f = || -> Result<f64, String> { Ok(f64::from_le_bytes(take(8)?.try_into().unwrap())) };
             let time = f()?;
             let v = points(&mut f)?;
+            let spin = if beam { Some(Cow::Owned(points(&mut f)?)) } else { None };
             let tools = (0..nt).map(|_| f()).collect::<Result<Vec<f64>, String>>()?;
             let contact_x_build = (0..nb)
                 .map(|_| Ok(DVec3::new(f()?, f()?, f()?)))
@@ -381,6 +422,7 @@ impl QuasiStaticState<'_> {
             let contact_extra = (0..ne).map(|_| f()).collect::<Result<Vec<f64>, String>>()?;
             Some(DynamicTail {
                 v: Cow::Owned(v),
+                spin,
                 time,
                 tools,
                 contact_x_build,
@@ -400,6 +442,7 @@ impl QuasiStaticState<'_> {
             dissipated,
             tool_books,
             x: Cow::Owned(x),
+            rotations,
             samples: Cow::Owned(samples),
             snapshots: Cow::Owned(snapshots),
             dynamic,
@@ -451,6 +494,30 @@ pub fn check(o: &ShellOptions) -> Result<(), ScenarioError> {
             "--elasticity continuum: only for an imported mesh (scenario plates); the generated {} is built of near-equilateral triangles and uses the lattice's constants",
             o.kind
         ));
+    }
+    match o.model.as_str() {
+        "seung" => {
+            if o.section != "isotropic_plate" {
+                return input(format!(
+                    "--section {}: for --model beam (a Seung sheet has springs and hinges)",
+                    o.section
+                ));
+            }
+        }
+        "beam" => {
+            if crate::forces::beam::section_by_name(&o.section, 1.0, 0.1).is_none() {
+                return input(format!(
+                    "--section {}: allowed are isotropic_plate, thesis, plate_calibrated",
+                    o.section
+                ));
+            }
+            if o.kind == "mesh" {
+                return input(
+                    "--model beam: for the generated can and box (an imported mesh's sheet is a Seung sheet)",
+                );
+            }
+        }
+        m => return input(format!("--model {m}: allowed are seung, beam")),
     }
     if o.kind == "mesh" {
         if o.mesh.is_none() {
@@ -684,7 +751,22 @@ pub fn run(
     // degree and shortest edge); an imported mesh with the lattice's
     // terms: `crumple run`'s bound on a mesh sheet, likewise.
     let continuum = (o.elasticity == "continuum").then(|| super::ContinuumSheet::new(&topo, &x0, &lat));
-    let dt = if let Some(c) = &continuum {
+    // The beam sheet: its own stability bound plus the plates (or clamps)
+    // and the contacts, at half of it as for the Seung shells.
+    let beam = (o.model == "beam").then(|| {
+        use crate::forces::beam::{BeamTerm, params, section_by_name};
+        let sec = section_by_name(&o.section, a, h).expect("checked section");
+        BeamTerm::new(
+            &x0,
+            &topo.triangles,
+            &topo.edges,
+            params(a, h, y, 1.0 / 3.0, sec, None, lat.node_mass),
+        )
+    });
+    let dt = if let Some(b) = &beam {
+        let wb = 2.0 / b.stable_time_step();
+        0.5 * 2.0 / (wb * wb + (k_hold + k_contact) / lat.node_mass).sqrt()
+    } else if let Some(c) = &continuum {
         c.stable_time_step(&lat, k_hold + k_contact)
     } else if o.kind == "mesh" {
         let (deg, shortest) = super::degree_and_shortest_edge(&topo, &x0);
@@ -712,7 +794,15 @@ pub fn run(
     let (upper, lower) = (band(1.0), band(-1.0));
     let mean_z = |x: &[DVec3], s: &[usize]| s.iter().map(|&i| x[i].z).sum::<f64>() / s.len() as f64;
     let gauge0 = mean_z(&x0, &upper) - mean_z(&x0, &lower);
-    let mut sim = super::simulation(topo, x0, x, &lat, tools, contact, dt, gamma, continuum.map(|c| c.terms));
+    let elastic = if beam.is_some() {
+        Some(Vec::new())
+    } else {
+        continuum.map(|c| c.terms)
+    };
+    let mut sim = super::simulation(topo, x0, x, &lat, tools, contact, dt, gamma, elastic);
+    if let Some(b) = beam {
+        sim.set_beam(b);
+    }
     let f_unit = lat.hinge_constant / a;
     let quasi_static = o.loading == "quasistatic";
     let total_steps = if quasi_static {
@@ -748,9 +838,12 @@ pub fn run(
     if let Some(path) = o.state_file.as_ref().filter(|p| p.exists()) {
         let bytes = std::fs::read(path)
             .map_err(|e| ScenarioError::Input(format!("cannot read the state {}: {e}", path.display())))?;
-        let st = QuasiStaticState::from_bytes(&bytes, &options, sim.nodes())
+        let st = QuasiStaticState::from_bytes(&bytes, &options, sim.nodes(), sim.beam.is_some())
             .map_err(|e| ScenarioError::Input(format!("the state {} cannot continue this run: {e}", path.display())))?;
         sim.x.copy_from_slice(&st.x);
+        if let (Some(b), Some(q)) = (sim.beam.as_mut(), &st.rotations) {
+            b.q.copy_from_slice(q);
+        }
         match (&st.dynamic, quasi_static) {
             (None, true) => super::set_protocol_time(&mut sim, travel / v * st.step as f64 / total_steps as f64),
             (Some(d), false) => {
@@ -771,6 +864,9 @@ pub fn run(
                     )));
                 }
                 sim.v.copy_from_slice(&d.v);
+                if let (Some(b), Some(w)) = (sim.beam.as_mut(), &d.spin) {
+                    b.w.copy_from_slice(w);
+                }
                 (sim.step, sim.time) = (st.step, d.time);
                 if let Some(c) = sim.confinement.as_mut() {
                     c.restore_state(&d.tools).map_err(bad)?;
@@ -900,6 +996,7 @@ pub fn run(
                         sim.contact.as_ref().map(|c| c.save_state()).unwrap_or_default();
                     DynamicTail {
                         v: Cow::Borrowed(&sim.v),
+                        spin: sim.beam.as_ref().map(|b| Cow::Borrowed(&b.w[..])),
                         time: sim.time,
                         tools: sim.confinement.as_ref().map(|c| c.save_state()).unwrap_or_default(),
                         contact_x_build,
@@ -914,6 +1011,7 @@ pub fn run(
                     dissipated: sim.dissipated,
                     tool_books: super::tools(&sim).books(),
                     x: Cow::Borrowed(&sim.x),
+                    rotations: sim.beam.as_ref().map(|b| Cow::Borrowed(&b.q[..])),
                     samples: Cow::Borrowed(&samples),
                     snapshots: Cow::Borrowed(&snap_x),
                     dynamic,
@@ -1288,24 +1386,28 @@ mod tests {
             dissipated: 0.25,
             tool_books: [1.0, 2.0, 3.0],
             x: Cow::Owned(vec![DVec3::new(1.0, 2.0, 3.0); 4]),
+            rotations: None,
             samples: Cow::Owned(Vec::new()),
             snapshots: Cow::Owned(Vec::new()),
             dynamic: None,
         };
         let bytes = st.to_bytes(&old);
-        let back = QuasiStaticState::from_bytes(&bytes, &now, 4).unwrap();
+        let back = QuasiStaticState::from_bytes(&bytes, &now, 4, false).unwrap();
         assert_eq!(
             (back.step, back.evals_total, back.x[3]),
             (3, 77, DVec3::new(1.0, 2.0, 3.0))
         );
         assert!(back.dynamic.is_none());
-        let err = QuasiStaticState::from_bytes(&bytes, &laplacian, 4).err().unwrap();
+        let err = QuasiStaticState::from_bytes(&bytes, &laplacian, 4, false)
+            .err()
+            .unwrap();
         assert!(err.contains("other options"), "{err}");
         // A dynamic state's tail comes back to the bit; a truncated or
         // padded file is refused.
         let st = QuasiStaticState {
             dynamic: Some(DynamicTail {
                 v: Cow::Owned(vec![DVec3::new(0.1, -0.2, 1e-300); 4]),
+                spin: None,
                 time: 0.1 + 0.2,
                 tools: vec![0.5, f64::MIN_POSITIVE, -3.0],
                 contact_x_build: vec![DVec3::new(7.0, 8.0, 9.0); 2],
@@ -1315,7 +1417,7 @@ mod tests {
             ..st
         };
         let bytes = st.to_bytes(&now);
-        let back = QuasiStaticState::from_bytes(&bytes, &now, 4).unwrap();
+        let back = QuasiStaticState::from_bytes(&bytes, &now, 4, false).unwrap();
         let (a, b) = (st.dynamic.as_ref().unwrap(), back.dynamic.as_ref().unwrap());
         assert_eq!(
             (
@@ -1335,8 +1437,27 @@ mod tests {
                 &b.contact_extra
             )
         );
-        assert!(QuasiStaticState::from_bytes(&bytes[..bytes.len() - 4], &now, 4).is_err());
-        assert!(QuasiStaticState::from_bytes(&[&bytes[..], &[0u8; 3]].concat(), &now, 4).is_err());
+        assert!(QuasiStaticState::from_bytes(&bytes[..bytes.len() - 4], &now, 4, false).is_err());
+        assert!(QuasiStaticState::from_bytes(&[&bytes[..], &[0u8; 3]].concat(), &now, 4, false).is_err());
+        // A beam sheet's state keeps the orientations and angular
+        // velocities too; read as a Seung sheet's it does not fit.
+        let q: Vec<crate::beam::math::Quat> = (0..4).map(|i| [0.5, -0.5, 0.5, 0.1 * i as f64]).collect();
+        let w: Vec<DVec3> = (0..4).map(|i| DVec3::new(1.0, 1e-200, -(i as f64))).collect();
+        let (v0, t0) = (a.v.to_vec(), a.time);
+        let st = QuasiStaticState {
+            rotations: Some(Cow::Owned(q.clone())),
+            dynamic: Some(DynamicTail {
+                spin: Some(Cow::Owned(w.clone())),
+                ..st.dynamic.unwrap()
+            }),
+            ..st
+        };
+        let bytes = st.to_bytes(&now);
+        let back = QuasiStaticState::from_bytes(&bytes, &now, 4, true).unwrap();
+        assert_eq!(back.rotations.as_deref(), Some(&q[..]));
+        let d = back.dynamic.unwrap();
+        assert_eq!((d.spin.as_deref(), &d.v[..], d.time), (Some(&w[..]), &v0[..], t0));
+        assert!(QuasiStaticState::from_bytes(&bytes, &now, 4, false).is_err());
     }
 
     #[test]
