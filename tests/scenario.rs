@@ -728,6 +728,12 @@ fn scenario_cli_writes_its_files_and_refuses_bad_input_with_status_2() {
             "allowed are lids, clamped, hinged, glued",
         ),
         (vec!["scenario", "box", "--ends", "clamped"], "cans only"),
+        (vec!["scenario", "box", "--model", "shell"], "allowed are seung, beam"),
+        (
+            vec!["scenario", "can", "--model", "beam", "--section", "round"],
+            "allowed are isotropic_plate, thesis, plate_calibrated",
+        ),
+        (vec!["scenario", "can", "--section", "thesis"], "for --model beam"),
         (vec!["scenario", "can", "--ends", "hinged", "--load", "3"], "--load"),
         (vec!["scenario", "dcone", "--eps", "0.1,0.05"], "--eps"),
         (vec!["scenario", "dcone", "--rim", "1.2"], "--rim"),

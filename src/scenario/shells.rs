@@ -19,6 +19,12 @@
 //! lids glued to the plates (every lid node held). The lids on
 //! frictionless plates bend and lower the peak by about 20 %; held ends
 //! carry the classical load (README, Box and can).
+//!
+//! The shell is a Seung sheet (springs and rest hinges) or, with
+//! `model = "beam"`, a beam sheet of the thesis' elements whose rest shape
+//! is the generated mesh (`section`: the isotropic plate or the thesis'
+//! eq. 3.3 section); its orientations (and angular velocities) are kept in
+//! the state files too.
 
 use super::{Lattice, ScenarioError, csv, fit_line, input, positive};
 use crate::mesh::shells::{CanPart, can_wall, closed_box, closed_can};
@@ -1458,6 +1464,30 @@ mod tests {
         let d = back.dynamic.unwrap();
         assert_eq!((d.spin.as_deref(), &d.v[..], d.time), (Some(&w[..]), &v0[..], t0));
         assert!(QuasiStaticState::from_bytes(&bytes, &now, 4, false).is_err());
+    }
+
+    #[test]
+    fn a_beam_sheet_is_refused_on_an_imported_mesh_and_a_section_on_a_seung_sheet() {
+        let mesh = ShellOptions {
+            kind: "mesh".into(),
+            mesh: Some("shell.obj".into()),
+            thickness: Some(1e-3),
+            model: "beam".into(),
+            ..ShellOptions::can()
+        };
+        let e = check(&mesh).unwrap_err().to_string();
+        assert!(e.contains("generated can and box"), "{e}");
+        let seung = ShellOptions {
+            section: "thesis".into(),
+            ..ShellOptions::cube()
+        };
+        assert!(check(&seung).unwrap_err().to_string().contains("for --model beam"));
+        let beam = ShellOptions {
+            model: "beam".into(),
+            section: "thesis".into(),
+            ..ShellOptions::cube()
+        };
+        assert!(check(&beam).is_ok());
     }
 
     #[test]
