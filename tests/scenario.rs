@@ -86,6 +86,19 @@ fn can_between_plates_has_the_membrane_stiffness_and_fast_loading_overshoots_the
     );
 }
 
+/// Quasi-static equilibrium: the two ends (plates or held rings) carry the
+/// same load at every step, to 10⁻³ of the peak.
+fn assert_equal_end_loads(r: &shells::ShellResult, name: &str) {
+    for s in &r.samples {
+        assert!(
+            (s.top - s.base).abs() < 1e-3 * r.peak_force,
+            "{name}: {} vs {}",
+            s.top,
+            s.base
+        );
+    }
+}
+
 #[test]
 fn a_can_with_held_ends_has_the_membrane_stiffness_and_clamped_ends_carry_more_than_lids() {
     // The same wall lattice (R/h = 10, H = 2R, a = h), three end conditions,
@@ -111,14 +124,7 @@ fn a_can_with_held_ends_has_the_membrane_stiffness_and_clamped_ends_carry_more_t
         let k = r.stiffness / r.membrane_stiffness;
         assert!((k - 1.0).abs() < 0.03, "{name}: stiffness / membrane = {k}");
         // The two held ends carry the same load at every step.
-        for s in &r.samples {
-            assert!(
-                (s.top - s.base).abs() < 1e-3 * r.peak_force,
-                "{name}: {} vs {}",
-                s.top,
-                s.base
-            );
-        }
+        assert_equal_end_loads(r, name);
     }
     // Measured 4.06 Y h² (1.06 F_c) at ε = 0.0925, then a drop to 3.05;
     // this thick, short can (Z = 38) may exceed the classical load of long
@@ -204,14 +210,7 @@ fn beam_shells_carry_the_classical_load_and_the_thesis_section_scales_it_by_its_
         };
         let r = shells::run(&o, |_, _, _| {}).unwrap();
         assert_eq!(r.unconverged, 0, "{section}");
-        for s in &r.samples {
-            assert!(
-                (s.top - s.base).abs() < 1e-3 * r.peak_force,
-                "{section}: {} vs {}",
-                s.top,
-                s.base
-            );
-        }
+        assert_equal_end_loads(&r, section);
         r
     };
     let (iso, thesis) = (run("isotropic_plate"), run("thesis"));
