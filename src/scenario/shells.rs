@@ -1297,9 +1297,14 @@ pub fn command(
         }
         k => {
             let what = if k == "can" { "R/h" } else { "L/h" };
+            let sheet = if o.model == "beam" {
+                format!(", beam sheet ({} section)", o.section)
+            } else {
+                String::new()
+            };
             let _ = writeln!(
                 t,
-                "{k} between plates (thesis appendix A, fig. 6.2): {what} = {}, {} nodes, {steps}",
+                "{k} between plates (thesis appendix A, fig. 6.2): {what} = {}, {} nodes{sheet}, {steps}",
                 o.size, r.nodes
             );
         }
