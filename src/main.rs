@@ -325,7 +325,7 @@ struct ShellArgs {
     /// Force control: a free top plate under a load ramped to this many Y h² (instead of a prescribed plate speed).
     #[arg(long, allow_negative_numbers = true)]
     load: Option<f64>,
-    /// dynamic (plate at --speed) or quasistatic (--samples plate steps, each relaxed by L-BFGS).
+    /// dynamic (plate at --speed) or quasistatic (--samples plate steps, each relaxed to equilibrium by --minimizer).
     #[arg(long, default_value = "dynamic")]
     loading: String,
     /// Quasi-static: force tolerance of the relaxations, in units of K/a.

@@ -67,7 +67,7 @@ pub struct ShellOptions {
     pub load: Option<f64>,
     /// "dynamic" (the top plate moves at `speed`, the shell follows with
     /// damping) or "quasistatic" (the top plate advances in `samples`
-    /// equal steps, each followed by an L-BFGS relaxation to a largest
+    /// equal steps, each followed by a relaxation (`minimizer`) to a largest
     /// force below `tolerance`: equilibrium forces, no rate effects).
     pub loading: String,
     /// Quasi-static loading: force tolerance in units of K/a (K the hinge
