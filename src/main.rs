@@ -334,9 +334,9 @@ struct ShellArgs {
     /// Quasi-static: largest number of force evaluations per step.
     #[arg(long, default_value_t = 200_000)]
     max_evals: usize,
-    /// Quasi-static: the minimiser of the relaxations, lbfgs, lbfgs-laplacian (preconditioned by the sheet's graph Laplacian: faster, see the README) or fire (default: lbfgs for Seung sheets, fire, the dynamical FIRE over positions and rotations, for beam sheets).
-    #[arg(long)]
-    minimizer: Option<String>,
+    /// Quasi-static: the minimiser of the relaxations, lbfgs, lbfgs-laplacian (preconditioned by the sheet's graph Laplacian: faster, see the README) or fire (beam sheets: the dynamical FIRE over positions and rotations).
+    #[arg(long, default_value = "lbfgs")]
+    minimizer: String,
     /// Cans: lids (closed can between plates), clamped (open wall, two end rings held at each end), hinged (one ring held) or glued (the lids' nodes held).
     #[arg(long, default_value = "lids")]
     ends: String,
@@ -514,9 +514,7 @@ fn scenario(case: ScenarioCmd) -> ExitCode {
                 loading: a.loading,
                 tolerance: a.tolerance,
                 max_evals: a.max_evals,
-                minimizer: a
-                    .minimizer
-                    .unwrap_or_else(|| if a.model == "beam" { "fire" } else { "lbfgs" }.into()),
+                minimizer: a.minimizer,
                 ends: a.ends,
                 model: a.model,
                 section: a.section,
