@@ -326,7 +326,7 @@ fn stop_all(sim: &mut Simulation) {
 }
 
 /// Largest force component and largest moment component (0 without rotations).
-fn largest_components(sim: &Simulation) -> (f64, f64) {
+pub(crate) fn largest_components(sim: &Simulation) -> (f64, f64) {
     let big = |v: &[DVec3]| v.iter().map(|a| a.abs().max_element()).fold(0.0, f64::max);
     (big(&sim.f), sim.beam.as_ref().map_or(0.0, |b| big(&b.m)))
 }

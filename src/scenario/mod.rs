@@ -604,8 +604,8 @@ pub fn relax_with(sim: &mut Simulation, method: &str, f_tol: f64, max_iter: usiz
             return r;
         };
         b.w.iter_mut().for_each(|w| *w = DVec3::ZERO);
-        let big = |v: &[DVec3]| v.iter().map(|c| c.abs().max_element()).fold(0.0, f64::max);
-        let residual = big(&sim.f).max(big(&b.m) / a);
+        let (fmax, mmax) = crate::minimize::largest_components(sim);
+        let residual = fmax.max(mmax / a);
         let converged = r.converged && residual < f_tol;
         if converged || !r.converged || !r.energy.is_finite() || total >= max_iter {
             return FireResult {
