@@ -4,7 +4,12 @@
 //! contacts in a crumpled state (Φ ≈ 0.3), on several thread counts; the
 //! `beam` case is the beam-element sheet with bonded forces alone, and
 //! `beam_crumpled` the beam-element sheet with triangle contacts in a
-//! crumpled state (Φ ≈ 0.3) that the beam engine made.
+//! crumpled state (Φ ≈ 0.3) that the beam engine made. The `relax*` cases
+//! time the minimisers of quasi-static loading instead: node-evaluations
+//! per second of L-BFGS (`relax`: Seung sheet; `relax_beam`: beam sheet,
+//! over positions and rotations; `relax_beam_laplacian`: the beam sheet
+//! with the Laplacian preconditioner, its factorisation included) from a
+//! rough start, each evaluation with its share of the minimiser's own work.
 //!
 //! The crumpled states are made by the engine itself (a fast compression
 //! in a shrinking sphere) and cached under `target/bench-cache/`, so the
@@ -232,7 +237,65 @@ pub const CASES: &[&str] = &[
     "heated_plain",
     "mesh_lattice",
     "continuum",
+    "relax",
+    "relax_beam",
+    "relax_beam_laplacian",
 ];
+
+/// The minimiser behind each `relax*` case ([`crate::scenario::relax_with`]).
+fn relax_method(case: &str) -> Option<&'static str> {
+    match case {
+        "relax" | "relax_beam" => Some("lbfgs"),
+        "relax_beam_laplacian" => Some("lbfgs-laplacian"),
+        _ => None,
+    }
+}
+
+/// Force evaluations per repeat of a `relax*` case.
+const RELAX_EVALUATIONS: usize = 300;
+
+/// A deterministic rough start for the `relax*` cases: every node moved by
+/// up to 0.3 lattice constants out of the plane and 0.05 in it.
+fn roughen(sim: &mut Simulation, a: f64) {
+    let hash = |i: usize, k: u64| {
+        let mut z = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ k;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for (i, x) in sim.x.iter_mut().enumerate() {
+        *x += DVec3::new(0.1 * hash(i, 1), 0.1 * hash(i, 2), 0.6 * hash(i, 3)) * a;
+    }
+    sim.compute_forces();
+}
+
+/// Force evaluations per repeat and wall-clock rates (node-evaluations/s)
+/// and CPU time per node-evaluation (ns) of each repeat of a minimiser
+/// case: [`RELAX_EVALUATIONS`] evaluations of `method` from the same
+/// rough start, with a tolerance it does not reach, steps capped at a/4 (as the scenarios).
+fn time_relax(sim: &mut Simulation, method: &str, a: f64, threads: usize, repeats: usize) -> (u64, Vec<f64>, Vec<f64>) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
+    pool.install(|| {
+        let n = sim.nodes() as f64;
+        let (x0, q0) = (sim.x.clone(), sim.beam.as_ref().map(|b| b.q.clone()));
+        let (mut rates, mut cpu, mut evals) = (Vec::new(), Vec::new(), 0);
+        for _ in 0..repeats {
+            sim.x.clone_from(&x0);
+            if let (Some(b), Some(q)) = (sim.beam.as_mut(), &q0) {
+                b.q.clone_from(q);
+            }
+            let (t, c) = (Instant::now(), cpu_seconds());
+            let r = crate::scenario::relax_with(sim, method, 1e-300, RELAX_EVALUATIONS, 0.25 * a);
+            evals = r.iterations as u64;
+            rates.push(evals as f64 * n / t.elapsed().as_secs_f64());
+            cpu.push(1e9 * (cpu_seconds() - c) / (evals as f64 * n));
+        }
+        (evals, rates, cpu)
+    })
+}
 
 pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases: &[String]) -> Vec<BenchRow> {
     let mut rows = Vec::new();
@@ -252,7 +315,7 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases:
             // "beam": the beam-element sheet (isotropic_plate section),
             // bonded forces only, flat, beside Seung's "bonded";
             // "beam_crumpled": the beam sheet crumpled, beside "triangles".
-            let beam = case.starts_with("beam");
+            let beam = case.starts_with("beam") || case.starts_with("relax_beam");
             let mut cfg = case_config(nodes, kind, beam, contacts.then_some(0.0), None);
             // "heated": the flat Seung sheet at 0.5 κ with Metropolis-judged
             // steps; "heated_plain": the same with plain Langevin steps. Both
@@ -335,7 +398,14 @@ pub fn run_benchmarks(sizes: &[usize], threads: &[usize], repeats: usize, cases:
                 let rebuilds0 = sim.contact_stats().rebuilds;
                 let split0 = sim.contact.as_ref().and_then(|c| c.timings());
                 let wall0 = Instant::now();
-                let (steps, mut rates, mut cpu) = time_case(&mut sim, t, repeats);
+                let (steps, mut rates, mut cpu) = match relax_method(case) {
+                    Some(method) => {
+                        let a = d.lattice_constant;
+                        roughen(&mut sim, a);
+                        time_relax(&mut sim, method, a, t, repeats)
+                    }
+                    None => time_case(&mut sim, t, repeats),
+                };
                 let wall = wall0.elapsed().as_secs_f64();
                 let split = sim.contact.as_ref().and_then(|c| c.timings()).zip(split0);
                 let (broad_fraction, narrow_fraction) = match split {

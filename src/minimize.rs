@@ -444,84 +444,184 @@ pub fn lbfgs_preconditioned(
     precon: Option<Preconditioner>,
     mut force: impl FnMut(&[DVec3], &mut [DVec3]) -> f64,
 ) -> FireResult {
+    // The vector work is done in fused passes over fixed chunks
+    // ([`zip_reduce`]), so that it runs on all threads and gives the same
+    // bits on any number of them. A correction s = step·d is kept as the
+    // direction d and its step, the step folded into the coefficients.
     let n = x.len();
-    let dot = |a: &[DVec3], b: &[DVec3]| -> f64 { a.iter().zip(b).map(|(u, v)| u.dot(*v)).sum() };
-    let fmax_of = |f: &[DVec3]| f.iter().map(|v| v.abs().max_element()).fold(0.0, f64::max);
+    let masked = mask.iter().any(|m| *m != DVec3::ONE);
+    let apply_mask = |v: &mut [DVec3]| {
+        if masked {
+            v.iter_mut().zip(mask).for_each(|(vi, m)| *vi *= *m);
+        }
+    };
+    let mut sc1: Vec<f64> = Vec::new();
+    let mut sc4: Vec<[f64; 4]> = Vec::new();
     let mut f = vec![DVec3::ZERO; n];
     let mut e = force(x, &mut f);
-    for (fi, m) in f.iter_mut().zip(mask) {
-        *fi *= *m;
-    }
+    apply_mask(&mut f);
+    let mut fmax = largest_component(&f);
     let mut evals = 1;
-    let mut s_hist: Vec<Vec<DVec3>> = Vec::new();
-    let mut y_hist: Vec<Vec<DVec3>> = Vec::new();
-    let mut rho: Vec<f64> = Vec::new();
-    // yᵀ P⁻¹ y of each pair (preconditioned only).
-    let mut ypy: Vec<f64> = Vec::new();
+    let mut pairs: std::collections::VecDeque<Pair> = std::collections::VecDeque::new();
+    let mut spare: Vec<Vec<DVec3>> = Vec::new();
     let mut d = vec![DVec3::ZERO; n];
     let mut xt = vec![DVec3::ZERO; n];
     let mut ft = vec![DVec3::ZERO; n];
+    let mut z = if precon.is_some() {
+        vec![DVec3::ZERO; n]
+    } else {
+        Vec::new()
+    };
     let mut alpha_k = vec![0.0; p.memory.max(1)];
+    let done = |evals, fmax: f64, e| FireResult {
+        iterations: evals,
+        max_force: fmax,
+        energy: e,
+        converged: fmax < p.f_tol,
+    };
     loop {
-        let fmax = fmax_of(&f);
         if fmax < p.f_tol || evals >= p.max_iter || !e.is_finite() {
-            return FireResult {
-                iterations: evals,
-                max_force: fmax,
-                energy: e,
-                converged: fmax < p.f_tol,
-            };
+            return done(evals, fmax, e);
         }
         // Two-loop recursion: d = H f (f = −∇E), a descent direction.
         d.copy_from_slice(&f);
-        let k = s_hist.len();
-        for i in (0..k).rev() {
-            alpha_k[i] = rho[i] * dot(&s_hist[i], &d);
-            for (di, yi) in d.iter_mut().zip(&y_hist[i]) {
-                *di -= *yi * alpha_k[i];
+        let k = pairs.len();
+        if k > 0 {
+            // First loop, newest pair first: α_i = ρ_i s_i·d, d −= α_i y_i,
+            // each update fused with the next pair's s·d.
+            let mut sd = dot(&pairs[k - 1].d, &d, &mut sc1);
+            for i in (0..k).rev() {
+                let a = pairs[i].rho * pairs[i].step * sd;
+                alpha_k[i] = a;
+                let next = &pairs[i.saturating_sub(1)].d;
+                sd = zip_reduce(
+                    &mut d,
+                    [&pairs[i].y, next],
+                    &mut sc1,
+                    0.0,
+                    |u, v| u + v,
+                    |dc, [yc, sc]| {
+                        let mut acc = 0.0;
+                        for ((di, yi), si) in dc.iter_mut().zip(yc).zip(sc) {
+                            *di -= *yi * a;
+                            acc += si.dot(*di);
+                        }
+                        acc
+                    },
+                );
             }
         }
         if let Some(pc) = precon {
             pc(&mut d);
-            if k > 0 {
-                let gamma = 1.0 / (rho[k - 1] * ypy[k - 1]);
-                d.iter_mut().for_each(|di| *di *= gamma);
+        }
+        // Initial inverse Hessian γ P⁻¹, γ = sᵀy/yᵀP⁻¹y of the newest pair
+        // (P = 1 without a preconditioner).
+        let gamma = match pairs.back() {
+            Some(q) if precon.is_some() => q.sy / q.ypy,
+            Some(q) => q.sy / q.yy,
+            None => 1.0,
+        };
+        // Second loop, oldest pair first: β_i = ρ_i y_i·d, d += (α_i − β_i)
+        // s_i; the scaling by γ fused with the first y·d, the mask and the
+        // slope f·d with the last update.
+        let mut slope;
+        if k == 0 {
+            slope = zip_reduce(
+                &mut d,
+                [&f, mask],
+                &mut sc1,
+                0.0,
+                |u, v| u + v,
+                |dc, [fc, mc]| {
+                    let mut acc = 0.0;
+                    for ((di, fi), mi) in dc.iter_mut().zip(fc).zip(mc) {
+                        *di *= *mi;
+                        acc += fi.dot(*di);
+                    }
+                    acc
+                },
+            );
+        } else {
+            let mut yd = zip_reduce(
+                &mut d,
+                [&pairs[0].y],
+                &mut sc1,
+                0.0,
+                |u, v| u + v,
+                |dc, [yc]| {
+                    let mut acc = 0.0;
+                    for (di, yi) in dc.iter_mut().zip(yc) {
+                        *di *= gamma;
+                        acc += yi.dot(*di);
+                    }
+                    acc
+                },
+            );
+            slope = 0.0;
+            for i in 0..k {
+                let c = (alpha_k[i] - pairs[i].rho * yd) * pairs[i].step;
+                if i + 1 < k {
+                    yd = zip_reduce(
+                        &mut d,
+                        [&pairs[i].d, &pairs[i + 1].y],
+                        &mut sc1,
+                        0.0,
+                        |u, v| u + v,
+                        |dc, [sc, yc]| {
+                            let mut acc = 0.0;
+                            for ((di, si), yi) in dc.iter_mut().zip(sc).zip(yc) {
+                                *di += *si * c;
+                                acc += yi.dot(*di);
+                            }
+                            acc
+                        },
+                    );
+                } else {
+                    slope = zip_reduce(
+                        &mut d,
+                        [&pairs[i].d, &f, mask],
+                        &mut sc1,
+                        0.0,
+                        |u, v| u + v,
+                        |dc, [sc, fc, mc]| {
+                            let mut acc = 0.0;
+                            for (((di, si), fi), mi) in dc.iter_mut().zip(sc).zip(fc).zip(mc) {
+                                *di = (*di + *si * c) * *mi;
+                                acc += fi.dot(*di);
+                            }
+                            acc
+                        },
+                    );
+                }
             }
-        } else if k > 0 {
-            let gamma = dot(&s_hist[k - 1], &y_hist[k - 1]) / dot(&y_hist[k - 1], &y_hist[k - 1]);
-            d.iter_mut().for_each(|di| *di *= gamma);
         }
-        for i in 0..k {
-            let b = rho[i] * dot(&y_hist[i], &d);
-            for (di, si) in d.iter_mut().zip(&s_hist[i]) {
-                *di += *si * (alpha_k[i] - b);
-            }
-        }
-        for (di, m) in d.iter_mut().zip(mask) {
-            *di *= *m;
-        }
-        let mut slope = dot(&f, &d); // −∇E·d, positive for descent
+        // −∇E·d, positive for descent.
         if slope <= 0.0 || slope.is_nan() {
             // Not a descent direction: restart from steepest descent.
-            s_hist.clear();
-            y_hist.clear();
-            rho.clear();
-            ypy.clear();
+            spare.extend(pairs.drain(..).flat_map(|q| [q.d, q.y]));
             d.copy_from_slice(&f);
             if let Some(pc) = precon {
                 pc(&mut d);
-                for (di, m) in d.iter_mut().zip(mask) {
-                    *di *= *m;
-                }
+                apply_mask(&mut d);
             }
-            slope = dot(&f, &d);
+            slope = dot(&f, &d, &mut sc1);
         }
-        let dmax = d.iter().map(|v| v.length()).fold(0.0, f64::max);
+        let dmax = par::chunked_max(n, |r| d[r].iter().map(|v| v.length()).fold(0.0, f64::max));
         if k == 0 || dmax > p.max_step {
             // The first step (no curvature yet) goes the full cap.
             let c = p.max_step / dmax.max(1e-300);
             let c = if k == 0 { c } else { c.min(1.0) };
-            d.iter_mut().for_each(|di| *di *= c);
+            zip_reduce(
+                &mut d,
+                [],
+                &mut sc1,
+                0.0,
+                |u, v| u + v,
+                |dc, []| {
+                    dc.iter_mut().for_each(|di| *di *= c);
+                    0.0
+                },
+            );
             slope *= c;
         }
         // Backtracking line search.
@@ -529,16 +629,24 @@ pub fn lbfgs_preconditioned(
         let mut accepted = false;
         let mut et = e;
         for _ in 0..40 {
-            for ((xti, xi), di) in xt.iter_mut().zip(x.iter()).zip(&d) {
-                *xti = *xi + *di * step;
-            }
+            zip_reduce(
+                &mut xt,
+                [x, &d],
+                &mut sc1,
+                0.0,
+                |u, v| u + v,
+                |xc, [x0, dc]| {
+                    for ((xti, xi), di) in xc.iter_mut().zip(x0).zip(dc) {
+                        *xti = *xi + *di * step;
+                    }
+                    0.0
+                },
+            );
             et = force(&xt, &mut ft);
             evals += 1;
-            for (fi, m) in ft.iter_mut().zip(mask) {
-                *fi *= *m;
-            }
+            apply_mask(&mut ft);
             let armijo = et <= e - 1e-4 * step * slope;
-            let noise = et <= e + 1e-13 * e.abs() && dot(&ft, &d) >= 0.0;
+            let noise = et <= e + 1e-13 * e.abs() && dot(&ft, &d, &mut sc1) >= 0.0;
             if et.is_finite() && (armijo || noise) {
                 accepted = true;
                 break;
@@ -550,47 +658,142 @@ pub fn lbfgs_preconditioned(
         }
         if !accepted {
             // Line search failed: drop the history and try steepest descent.
-            if s_hist.is_empty() || evals >= p.max_iter {
-                let fmax = fmax_of(&f);
-                return FireResult {
-                    iterations: evals,
-                    max_force: fmax,
-                    energy: e,
-                    converged: fmax < p.f_tol,
-                };
+            if pairs.is_empty() || evals >= p.max_iter {
+                return done(evals, fmax, e);
             }
-            s_hist.clear();
-            y_hist.clear();
-            rho.clear();
-            ypy.clear();
+            spare.extend(pairs.drain(..).flat_map(|q| [q.d, q.y]));
             continue;
         }
-        // Curvature pair s = Δx, y = Δ∇E = f_old − f_new.
-        let s: Vec<DVec3> = d.iter().map(|di| *di * step).collect();
-        let y: Vec<DVec3> = f.iter().zip(&ft).map(|(a, b)| *a - *b).collect();
-        let sy = dot(&s, &y);
-        x.copy_from_slice(&xt);
-        f.copy_from_slice(&ft);
-        e = et;
-        if sy > 1e-12 * dot(&s, &s).sqrt() * dot(&y, &y).sqrt() && p.memory > 0 {
-            if s_hist.len() == p.memory {
-                s_hist.remove(0);
-                y_hist.remove(0);
-                rho.remove(0);
-                if !ypy.is_empty() {
-                    ypy.remove(0);
+        // Curvature pair s = Δx = step·d, y = Δ∇E = f_old − f_new, made in
+        // f's buffer with sᵀy, sᵀs, yᵀy and the new largest force.
+        let [sy, ss, yy, fmax_new] = zip_reduce(
+            &mut f,
+            [&ft, &d],
+            &mut sc4,
+            [0.0, 0.0, 0.0, 0.0],
+            |u, v| [u[0] + v[0], u[1] + v[1], u[2] + v[2], u[3].max(v[3])],
+            |yc, [fc, dc]| {
+                let mut acc = [0.0, 0.0, 0.0, 0.0];
+                for ((yi, fi), di) in yc.iter_mut().zip(fc).zip(dc) {
+                    *yi -= *fi;
+                    let si = *di * step;
+                    acc[0] += si.dot(*yi);
+                    acc[1] += si.dot(si);
+                    acc[2] += yi.dot(*yi);
+                    acc[3] = acc[3].max(fi.abs().max_element());
                 }
+                acc
+            },
+        );
+        x.copy_from_slice(&xt);
+        let y = std::mem::replace(&mut f, std::mem::take(&mut ft));
+        let dir = std::mem::take(&mut d);
+        ft = spare.pop().unwrap_or_else(|| vec![DVec3::ZERO; n]);
+        d = spare.pop().unwrap_or_else(|| vec![DVec3::ZERO; n]);
+        e = et;
+        fmax = fmax_new;
+        if sy > 1e-12 * ss.sqrt() * yy.sqrt() && p.memory > 0 {
+            if pairs.len() == p.memory {
+                let old = pairs.pop_front().expect("a full history");
+                spare.extend([old.d, old.y]);
             }
-            if let Some(pc) = precon {
-                let mut z = y.clone();
-                pc(&mut z);
-                ypy.push(dot(&y, &z));
-            }
-            s_hist.push(s);
-            y_hist.push(y);
-            rho.push(1.0 / sy);
+            let ypy = match precon {
+                Some(pc) => {
+                    z.copy_from_slice(&y);
+                    pc(&mut z);
+                    dot(&y, &z, &mut sc1)
+                }
+                None => 0.0,
+            };
+            pairs.push_back(Pair {
+                d: dir,
+                step,
+                y,
+                rho: 1.0 / sy,
+                sy,
+                yy,
+                ypy,
+            });
+        } else {
+            spare.extend([dir, y]);
         }
     }
+}
+
+/// One L-BFGS correction pair: s = step·d and y, with ρ = 1/sᵀy and the
+/// products the initial scaling needs.
+struct Pair {
+    d: Vec<DVec3>,
+    step: f64,
+    y: Vec<DVec3>,
+    rho: f64,
+    sy: f64,
+    yy: f64,
+    /// yᵀ P⁻¹ y (preconditioned only).
+    ypy: f64,
+}
+
+/// Largest component of a vector field, over fixed chunks.
+fn largest_component(f: &[DVec3]) -> f64 {
+    par::chunked_max(f.len(), |r| {
+        f[r].iter().map(|v| v.abs().max_element()).fold(0.0, f64::max)
+    })
+}
+
+/// a·b over fixed chunks (the same bits for any thread count).
+fn dot(a: &[DVec3], b: &[DVec3], scratch: &mut Vec<f64>) -> f64 {
+    zip_reduce(
+        &mut [],
+        [a, b],
+        scratch,
+        0.0,
+        |u, v| u + v,
+        |_, [ac, bc]| ac.iter().zip(bc).map(|(u, v)| u.dot(*v)).sum(),
+    )
+}
+
+/// Run `f(chunk of out, [chunks of reads])` on the fixed chunks
+/// ([`par::CHUNK`]) of `reads[0]`'s length in parallel, `out` (empty, or of
+/// the same length) written chunk by chunk, and combine the chunk results
+/// in chunk order: the same bits for any number of threads.
+fn zip_reduce<T, const K: usize>(
+    out: &mut [DVec3],
+    reads: [&[DVec3]; K],
+    scratch: &mut Vec<T>,
+    identity: T,
+    combine: impl Fn(T, T) -> T,
+    f: impl Fn(&mut [DVec3], [&[DVec3]; K]) -> T + Sync + Send,
+) -> T
+where
+    T: Copy + Send + Sync,
+{
+    use rayon::prelude::*;
+    let n = reads.first().map_or(out.len(), |r| r.len());
+    debug_assert!(out.is_empty() || out.len() == n);
+    debug_assert!(reads.iter().all(|r| r.len() == n));
+    let nc = par::chunks_for(n);
+    if nc == 1 {
+        return combine(identity, f(out, reads));
+    }
+    scratch.clear();
+    scratch.resize(nc, identity);
+    let chunk = |c: usize, o: &mut [DVec3]| {
+        let r = c * par::CHUNK..((c + 1) * par::CHUNK).min(n);
+        f(o, reads.map(|a| &a[r.clone()]))
+    };
+    if out.is_empty() {
+        scratch
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(c, s)| *s = chunk(c, &mut []));
+    } else {
+        scratch
+            .par_iter_mut()
+            .zip(out.par_chunks_mut(par::CHUNK))
+            .enumerate()
+            .for_each(|(c, (s, o))| *s = chunk(c, o));
+    }
+    scratch.iter().fold(identity, |u, &v| combine(u, v))
 }
 
 #[cfg(test)]

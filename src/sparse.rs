@@ -11,7 +11,9 @@
 //! Systems* (SIAM 2006), `cs_etree`, `cs_ereach` and `cs_chol`, with the
 //! column counts from one symbolic pass of the same row patterns.
 
+use crate::par::SharedMut;
 use glam::DVec3;
+use std::ops::Range;
 
 const NONE: usize = usize::MAX;
 
@@ -23,7 +25,32 @@ pub struct LaplacianCholesky {
     lp: Vec<usize>,
     li: Vec<u32>,
     lx: Vec<f64>,
+    /// The same factor by rows (off-diagonal entries, columns ascending)
+    /// for the forward solve, and its diagonal.
+    rp: Vec<usize>,
+    rj: Vec<u32>,
+    rx: Vec<f64>,
+    diag: Vec<f64>,
+    /// The dissection tree, whose halves are solved in parallel.
+    tree: NdTree,
 }
+
+/// The nested-dissection tree over the new numbering: a set's rows are its
+/// lower half, its upper half, then its separator. No entry of the factor
+/// couples the two halves, so they are solved independently.
+#[derive(Clone, Debug)]
+enum NdTree {
+    Leaf(Range<usize>),
+    Split {
+        all: Range<usize>,
+        lower: Box<NdTree>,
+        upper: Box<NdTree>,
+        sep: Range<usize>,
+    },
+}
+
+/// Sets of fewer rows than this are solved on one thread.
+const PARALLEL_ROWS: usize = 2048;
 
 impl LaplacianCholesky {
     /// Factor `L + shift I` of the graph with `n` nodes and `edges`, ordered
@@ -50,7 +77,7 @@ impl LaplacianCholesky {
             adj[fill[j as usize]] = i;
             fill[j as usize] += 1;
         }
-        let perm = nested_dissection(n, &start, &adj, positions);
+        let (perm, tree) = nested_dissection(n, &start, &adj, positions);
         let mut inv = vec![0u32; n];
         for (new, &old) in perm.iter().enumerate() {
             inv[old as usize] = new as u32;
@@ -153,7 +180,39 @@ impl LaplacianCholesky {
             lx[c[k]] = d.sqrt();
             c[k] += 1;
         }
-        LaplacianCholesky { perm, lp, li, lx }
+        // Rows of the factor: entry (k, j) of column j appended to row k,
+        // columns in ascending order.
+        let mut rp = vec![0usize; n + 1];
+        for &k in &li {
+            rp[k as usize + 1] += 1;
+        }
+        for j in 0..n {
+            rp[j + 1] -= 1; // the diagonal
+            rp[j + 1] += rp[j];
+        }
+        let (mut rj, mut rx) = (vec![0u32; rp[n]], vec![0.0; rp[n]]);
+        let mut next = rp.clone();
+        let mut diag = vec![0.0; n];
+        for j in 0..n {
+            diag[j] = lx[lp[j]];
+            for p in lp[j] + 1..lp[j + 1] {
+                let k = li[p] as usize;
+                rj[next[k]] = j as u32;
+                rx[next[k]] = lx[p];
+                next[k] += 1;
+            }
+        }
+        LaplacianCholesky {
+            perm,
+            lp,
+            li,
+            lx,
+            rp,
+            rj,
+            rx,
+            diag,
+            tree,
+        }
     }
 
     /// Entries of the factor (its diagonal included).
@@ -161,95 +220,183 @@ impl LaplacianCholesky {
         self.lx.len()
     }
 
-    /// Replace `b` by `(L + c I)⁻¹ b`, each component on its own.
+    /// Replace `b` by `(L + c I)⁻¹ b`, each component on its own. `b` may
+    /// hold several fields of n nodes one after another (a beam sheet's
+    /// forces and moments); each is solved as if alone, to the same bits,
+    /// in one pass over the factor.
     pub fn solve(&self, b: &mut [DVec3]) {
         let n = self.perm.len();
-        let mut y: Vec<DVec3> = self.perm.iter().map(|&old| b[old as usize]).collect();
-        for j in 0..n {
-            let (s, e) = (self.lp[j], self.lp[j + 1]);
-            let yj = y[j] / self.lx[s];
-            y[j] = yj;
-            for p in s + 1..e {
-                y[self.li[p] as usize] -= yj * self.lx[p];
-            }
+        assert!(n > 0 && b.len().is_multiple_of(n), "solve: {} values for {n} nodes", b.len());
+        match b.len() / n {
+            1 => self.solve_blocks::<1>(b),
+            2 => self.solve_blocks::<2>(b),
+            _ => b.chunks_mut(n).for_each(|part| self.solve_blocks::<1>(part)),
         }
-        for j in (0..n).rev() {
-            let (s, e) = (self.lp[j], self.lp[j + 1]);
-            let mut yj = y[j];
-            for p in s + 1..e {
-                yj -= y[self.li[p] as usize] * self.lx[p];
-            }
-            y[j] = yj / self.lx[s];
-        }
+    }
+
+    /// [`Self::solve`] of `K` fields of n nodes together: L y = b by rows,
+    /// Lᵀ x = y by columns, the two halves of each dissection in parallel
+    /// (each row and each column is summed in a fixed order, so the bits
+    /// do not depend on the schedule).
+    fn solve_blocks<const K: usize>(&self, b: &mut [DVec3]) {
+        let n = self.perm.len();
+        let mut y: Vec<[DVec3; K]> = self
+            .perm
+            .iter()
+            .map(|&old| std::array::from_fn(|c| b[c * n + old as usize]))
+            .collect();
+        let ys = SharedMut::new(&mut y);
+        self.forward(&self.tree, ys);
+        self.backward(&self.tree, ys);
         for (new, &old) in self.perm.iter().enumerate() {
-            b[old as usize] = y[new];
+            for c in 0..K {
+                b[c * n + old as usize] = y[new][c];
+            }
+        }
+    }
+
+    /// Forward solve of the rows of `t`: its halves first, then its separator.
+    fn forward<const K: usize>(&self, t: &NdTree, y: SharedMut<[DVec3; K]>) {
+        match t {
+            NdTree::Leaf(r) => self.forward_rows(r.clone(), y),
+            NdTree::Split { all, lower, upper, sep } => {
+                if all.len() >= PARALLEL_ROWS {
+                    rayon::join(|| self.forward(lower, y), || self.forward(upper, y));
+                } else {
+                    self.forward(lower, y);
+                    self.forward(upper, y);
+                }
+                self.forward_rows(sep.clone(), y);
+            }
+        }
+    }
+
+    /// Backward solve of the columns of `t`: its separator first, then its halves.
+    fn backward<const K: usize>(&self, t: &NdTree, y: SharedMut<[DVec3; K]>) {
+        match t {
+            NdTree::Leaf(r) => self.backward_columns(r.clone(), y),
+            NdTree::Split { all, lower, upper, sep } => {
+                self.backward_columns(sep.clone(), y);
+                if all.len() >= PARALLEL_ROWS {
+                    rayon::join(|| self.backward(lower, y), || self.backward(upper, y));
+                } else {
+                    self.backward(upper, y);
+                    self.backward(lower, y);
+                }
+            }
+        }
+    }
+
+    /// y_i ← (y_i − Σ_j L_ij y_j) / L_ii for the rows i of `r` in order.
+    fn forward_rows<const K: usize>(&self, r: Range<usize>, y: SharedMut<[DVec3; K]>) {
+        for i in r {
+            // SAFETY: row i is written only here; the rows j < i it reads
+            // are earlier rows of the same set or rows of its halves, all
+            // finished (see `forward`), and no thread writes them.
+            unsafe {
+                let mut acc = y.0.add(i).read();
+                for p in self.rp[i]..self.rp[i + 1] {
+                    let (yj, l) = (y.0.add(self.rj[p] as usize).read(), self.rx[p]);
+                    for c in 0..K {
+                        acc[c] -= yj[c] * l;
+                    }
+                }
+                let d = self.diag[i];
+                y.0.add(i).write(acc.map(|v| v / d));
+            }
+        }
+    }
+
+    /// x_j ← (y_j − Σ_k L_kj x_k) / L_jj for the columns j of `r`, last first.
+    fn backward_columns<const K: usize>(&self, r: Range<usize>, y: SharedMut<[DVec3; K]>) {
+        for j in r.rev() {
+            let (s, e) = (self.lp[j], self.lp[j + 1]);
+            // SAFETY: x_j is written only here; the rows k > j it reads are
+            // later columns of the same set or of the separators above it,
+            // all finished (see `backward`), and no thread writes them.
+            unsafe {
+                let mut xj = y.0.add(j).read();
+                for p in s + 1..e {
+                    let (xk, l) = (y.0.add(self.li[p] as usize).read(), self.lx[p]);
+                    for c in 0..K {
+                        xj[c] -= xk[c] * l;
+                    }
+                }
+                let d = self.lx[s];
+                y.0.add(j).write(xj.map(|v| v / d));
+            }
         }
     }
 }
 
 /// Nested-dissection order (`order[new] = old`) of the graph (CSR
-/// `start`, `adj`) by coordinate bisection of `positions`.
-fn nested_dissection(n: usize, start: &[usize], adj: &[u32], positions: &[DVec3]) -> Vec<u32> {
+/// `start`, `adj`) by coordinate bisection of `positions`, and its tree.
+fn nested_dissection(n: usize, start: &[usize], adj: &[u32], positions: &[DVec3]) -> (Vec<u32>, NdTree) {
     let mut order = Vec::with_capacity(n);
     let mut stamp = vec![0u32; n];
     let mut id = 0u32;
-    // Work list: node sets still to order, and where their numbers go.
-    // Each set is ordered as (lower half without the separator, upper
-    // half, separator); done depth first, the lower half first.
-    enum Job {
-        Split(Vec<u32>),
-        Emit(Vec<u32>),
+    let graph = (start, adj, positions);
+    let tree = dissect((0..n as u32).collect(), &mut order, &mut stamp, &mut id, graph);
+    (order, tree)
+}
+
+/// Order `set` as (lower half without the separator, upper half,
+/// separator), each half dissected in turn, appending to `order`.
+fn dissect(
+    mut set: Vec<u32>,
+    order: &mut Vec<u32>,
+    stamp: &mut [u32],
+    id: &mut u32,
+    graph: (&[usize], &[u32], &[DVec3]),
+) -> NdTree {
+    let (start, adj, positions) = graph;
+    let first = order.len();
+    if set.len() <= 16 {
+        order.extend(set);
+        return NdTree::Leaf(first..order.len());
     }
-    let mut jobs = vec![Job::Split((0..n as u32).collect())];
-    while let Some(job) = jobs.pop() {
-        let mut set = match job {
-            Job::Emit(s) => {
-                order.extend(s);
-                continue;
-            }
-            Job::Split(s) => s,
-        };
-        if set.len() <= 16 {
-            order.extend(set);
-            continue;
-        }
-        let (lo, hi) = set.iter().fold(
-            (DVec3::splat(f64::INFINITY), DVec3::splat(-f64::INFINITY)),
-            |(lo, hi), &i| {
-                let p = positions[i as usize];
-                (lo.min(p), hi.max(p))
-            },
-        );
-        let ext = hi - lo;
-        let axis = if ext.x >= ext.y && ext.x >= ext.z {
-            0
-        } else if ext.y >= ext.z {
-            1
-        } else {
-            2
-        };
-        let mid = set.len() / 2;
-        set.select_nth_unstable_by(mid, |&a, &b| {
-            positions[a as usize][axis]
-                .total_cmp(&positions[b as usize][axis])
-                .then(a.cmp(&b))
-        });
-        let upper = set.split_off(mid);
-        id += 1;
-        for &i in &upper {
-            stamp[i as usize] = id;
-        }
-        let (sep, lower): (Vec<u32>, Vec<u32>) = set.into_iter().partition(|&i| {
-            adj[start[i as usize]..start[i as usize + 1]]
-                .iter()
-                .any(|&j| stamp[j as usize] == id)
-        });
-        // Popped in reverse: lower, then upper, then the separator.
-        jobs.push(Job::Emit(sep));
-        jobs.push(Job::Split(upper));
-        jobs.push(Job::Split(lower));
+    let (lo, hi) = set.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(-f64::INFINITY)),
+        |(lo, hi), &i| {
+            let p = positions[i as usize];
+            (lo.min(p), hi.max(p))
+        },
+    );
+    let ext = hi - lo;
+    let axis = if ext.x >= ext.y && ext.x >= ext.z {
+        0
+    } else if ext.y >= ext.z {
+        1
+    } else {
+        2
+    };
+    let mid = set.len() / 2;
+    set.select_nth_unstable_by(mid, |&a, &b| {
+        positions[a as usize][axis]
+            .total_cmp(&positions[b as usize][axis])
+            .then(a.cmp(&b))
+    });
+    let upper = set.split_off(mid);
+    *id += 1;
+    for &i in &upper {
+        stamp[i as usize] = *id;
     }
-    order
+    let here = *id;
+    let (sep, lower): (Vec<u32>, Vec<u32>) = set.into_iter().partition(|&i| {
+        adj[start[i as usize]..start[i as usize + 1]]
+            .iter()
+            .any(|&j| stamp[j as usize] == here)
+    });
+    let lower = dissect(lower, order, stamp, id, graph);
+    let upper = dissect(upper, order, stamp, id, graph);
+    let s = order.len();
+    order.extend(sep);
+    NdTree::Split {
+        all: first..order.len(),
+        lower: Box::new(lower),
+        upper: Box::new(upper),
+        sep: s..order.len(),
+    }
 }
 
 #[cfg(test)]
@@ -287,6 +434,16 @@ mod tests {
                     .collect();
                 let mut u = b.clone();
                 f.solve(&mut u);
+                // Two fields at once (a beam sheet's forces and moments):
+                // each to the same bits as alone.
+                let mut two: Vec<DVec3> = b.iter().chain(b.iter().rev()).copied().collect();
+                f.solve(&mut two);
+                let mut rev: Vec<DVec3> = b.iter().rev().copied().collect();
+                f.solve(&mut rev);
+                assert!(
+                    two[..n] == u[..] && two[n..] == rev[..],
+                    "n = {n}: a two-field solve differs"
+                );
                 let r = apply(n, &topo.edges, shift, &u);
                 let err = r.iter().zip(&b).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
                 let scale = b.iter().map(|v| v.length()).fold(0.0, f64::max);
@@ -301,5 +458,29 @@ mod tests {
                 f.factor_entries()
             );
         }
+    }
+
+    #[test]
+    fn the_parallel_solve_gives_the_same_bits_on_one_and_two_threads() {
+        // About 4000 nodes: the top dissections are solved in parallel.
+        let disc = crate::lattice::generate(crate::lattice::Shape::Disk { diameter: 2.0 }, 0.03, 0.0);
+        let topo = crate::topology::Topology::build(disc.reference.len(), &disc.triangles).unwrap();
+        let n = topo.nodes;
+        assert!(n > PARALLEL_ROWS, "{n} nodes");
+        let f = LaplacianCholesky::new(n, &topo.edges, &disc.reference, 1e-2);
+        let b: Vec<DVec3> = (0..2 * n)
+            .map(|i| DVec3::new((i as f64 * 0.37).sin(), ((i * 7919) % 13) as f64 - 6.0, 1.0))
+            .collect();
+        let solve_on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let mut u = b.clone();
+            pool.install(|| f.solve(&mut u));
+            u
+        };
+        let (one, two) = (solve_on(1), solve_on(2));
+        assert!(one == two, "the solve depends on the thread count");
+        let r = apply(n, &topo.edges, 1e-2, &one[..n]);
+        let err = r.iter().zip(&b).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
+        assert!(err < 1e-9 * 7.0, "residual {err:e}");
     }
 }

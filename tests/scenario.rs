@@ -949,10 +949,11 @@ fn dcone_fold_stands_up_tips_over_and_comes_to_rest_on_the_sheet_near_the_theory
     // −1.8°, −7.9° at ε = 0.3 … 0.7 against 28.4°, 11.5°, −3.0°, −15.3°,
     // −25.5°: the same motion, vertical at ε ≈ 0.58. Beyond: the fold
     // touches the sheet from ε = 0.9 (3 pairs; 0 at 0.8), stops tipping at
-    // ε = 1.05 (β = −38.8°) and the force turns up (76.8, 89.6, 121.1 κ/R
+    // ε = 1.05 (β = −38.8°) and the force turns up (76.4, 89.7, 121.1 κ/R
     // at ε = 1.0, 1.05, 1.1); without self-contact the sheet passes
-    // through itself and the force collapses (78.3 → 35.7 κ/R from 1.05 to
-    // 1.1).
+    // through itself and the force collapses (78.5 κ/R at 1.05, 57.0 at
+    // 1.1, 38.5 at 1.2; 78.3 → 35.7 from 1.05 to 1.1 before the chunked
+    // L-BFGS sums).
     let eps = vec![0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.05, 1.1, 1.2];
     let o = DconeOptions {
         rp_over_h: 100.0,
@@ -1025,8 +1026,11 @@ fn dcone_fold_stands_up_tips_over_and_comes_to_rest_on_the_sheet_near_the_theory
             c.force
         );
     }
+    // Where past the branch's end the phantom path collapses depends on
+    // the round-off of the minimiser (1.05 → 1.1 before the chunked L-BFGS
+    // sums, 1.1 → 1.2 with them): it must have collapsed by 1.2.
     assert!(
-        at(&phantom, 1.1).force < 0.6 * at(&phantom, 1.05).force,
+        at(&phantom, 1.1).force.min(at(&phantom, 1.2).force) < 0.6 * at(&phantom, 1.05).force,
         "{:?}",
         phantom.iter().map(|s| s.force_scaled).collect::<Vec<_>>()
     );

@@ -548,14 +548,14 @@ pub fn relax_with(sim: &mut Simulation, method: &str, f_tol: f64, max_iter: usiz
     if !method.starts_with("lbfgs") || plastic {
         return relax(sim, f_tol, max_iter);
     }
+    use rayon::prelude::*;
     let n = sim.nodes();
     let chol = (method == "lbfgs-laplacian")
         .then(|| crate::sparse::LaplacianCholesky::new(n, &sim.topo.edges, &sim.x0, PRECONDITIONER_SHIFT));
     let apply = |r: &mut [DVec3]| {
         if let Some(c) = &chol {
-            for part in r.chunks_mut(n) {
-                c.solve(part)
-            }
+            // Positions and (beam sheets) rotations in one pass.
+            c.solve(r)
         }
     };
     let pc: Option<crate::minimize::Preconditioner> = if chol.is_some() { Some(&apply) } else { None };
@@ -578,9 +578,11 @@ pub fn relax_with(sim: &mut Simulation, method: &str, f_tol: f64, max_iter: usiz
             sim.x.copy_from_slice(&zs[..n]);
             if let Some(b) = sim.beam.as_mut() {
                 use crate::beam::math::{qexp, qmul, qnormalize};
-                for ((q, q0), u) in b.q.iter_mut().zip(&q0).zip(&zs[n..]) {
-                    *q = qnormalize(qmul(qexp((*u / a).to_array()), *q0));
-                }
+                b.q.par_iter_mut()
+                    .zip(q0.par_iter())
+                    .zip(zs[n..].par_iter())
+                    .with_min_len(crate::par::CHUNK)
+                    .for_each(|((q, q0), u)| *q = qnormalize(qmul(qexp((*u / a).to_array()), *q0)));
             }
         };
         let r = lbfgs_preconditioned(&mut z, &mask, p, pc, |zs, f| {
@@ -588,9 +590,12 @@ pub fn relax_with(sim: &mut Simulation, method: &str, f_tol: f64, max_iter: usiz
             sim.compute_forces();
             f[..n].copy_from_slice(&sim.f);
             if let Some(b) = &sim.beam {
-                for ((g, u), m) in f[n..].iter_mut().zip(&zs[n..]).zip(&b.m) {
-                    *g = crate::forces::beam::rotation_vector_force(*u / a, *m) / a;
-                }
+                f[n..]
+                    .par_iter_mut()
+                    .zip(zs[n..].par_iter())
+                    .zip(b.m.par_iter())
+                    .with_min_len(crate::par::CHUNK)
+                    .for_each(|((g, u), m)| *g = crate::forces::beam::rotation_vector_force(*u / a, *m) / a);
             }
             let e = sim.energies.potential();
             beat.tick(f, e);
