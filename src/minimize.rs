@@ -915,6 +915,58 @@ mod tests {
     }
 
     #[test]
+    fn lbfgs_on_many_chunks_converges_to_the_same_bits_on_one_and_two_threads() {
+        // 3000 nodes (6 chunks of the fused passes), a chain of springs to
+        // ground and to neighbours with stiffnesses 1 … 10³, some nodes masked.
+        let n = 3000;
+        let k = |i: usize| 10f64.powf(3.0 * ((i * 37) % n) as f64 / n as f64);
+        let energy = |x: &[DVec3], f: &mut [DVec3]| {
+            let mut e = 0.0;
+            f.iter_mut().for_each(|v| *v = DVec3::ZERO);
+            for i in 0..n {
+                let g = x[i] - DVec3::new(1.0, (i as f64).sin(), 0.5);
+                e += 0.5 * k(i) * g.length_squared();
+                f[i] -= g * k(i);
+                if i + 1 < n {
+                    let d = x[i + 1] - x[i];
+                    e += 0.5 * d.length_squared() + 0.25 * d.length_squared().powi(2);
+                    let t = d * (1.0 + d.length_squared());
+                    f[i] += t;
+                    f[i + 1] -= t;
+                }
+            }
+            e
+        };
+        let mask: Vec<DVec3> = (0..n)
+            .map(|i| {
+                if i % 97 == 0 {
+                    DVec3::new(1.0, 0.0, 1.0)
+                } else {
+                    DVec3::ONE
+                }
+            })
+            .collect();
+        let p = Lbfgs {
+            memory: 20,
+            max_step: 0.5,
+            f_tol: 1e-10,
+            max_iter: 20_000,
+        };
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let mut x = vec![DVec3::ZERO; n];
+            let r = pool.install(|| lbfgs(&mut x, &mask, p, energy));
+            (x, r)
+        };
+        let ((x1, r1), (x2, r2)) = (run(1), run(2));
+        assert!(r1.converged && r1.iterations > 20, "{r1:?}");
+        assert_eq!(r1.iterations, r2.iterations);
+        assert_eq!(r1.energy.to_bits(), r2.energy.to_bits());
+        assert!(x1 == x2, "the minimiser's path depends on the thread count");
+        assert!(x1.iter().step_by(97).all(|v| v.y == 0.0), "a masked component moved");
+    }
+
+    #[test]
     fn lbfgs_finds_the_minimum_of_an_ill_conditioned_quadratic_and_of_rosenbrock() {
         // Stiffnesses 1 … 10⁴ along rotated axes (condition number 10⁴).
         let c = DVec3::new(1.0, -2.0, 0.5);

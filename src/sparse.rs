@@ -226,7 +226,11 @@ impl LaplacianCholesky {
     /// in one pass over the factor.
     pub fn solve(&self, b: &mut [DVec3]) {
         let n = self.perm.len();
-        assert!(n > 0 && b.len().is_multiple_of(n), "solve: {} values for {n} nodes", b.len());
+        assert!(
+            n > 0 && b.len().is_multiple_of(n),
+            "solve: {} values for {n} nodes",
+            b.len()
+        );
         match b.len() / n {
             1 => self.solve_blocks::<1>(b),
             2 => self.solve_blocks::<2>(b),
