@@ -193,14 +193,18 @@ fn cpu_seconds() -> f64 {
     tv(ru.ru_utime) + tv(ru.ru_stime)
 }
 
+/// A thread pool of `threads` threads for one bench case.
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool")
+}
+
 /// Steps per repeat, wall-clock rates (node-steps/s) and CPU time per
 /// node-step (ns, all threads together) of each repeat.
 fn time_case(sim: &mut Simulation, threads: usize, repeats: usize) -> (u64, Vec<f64>, Vec<f64>) {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("thread pool");
-    pool.install(|| {
+    pool(threads).install(|| {
         let n = sim.nodes() as f64;
         // About 0.5 s per repeat at 2·10⁷ node-steps/s.
         let steps = ((1e7 / n) as u64).clamp(10, 20_000);
@@ -274,11 +278,7 @@ fn roughen(sim: &mut Simulation, a: f64) {
 /// case: [`RELAX_EVALUATIONS`] evaluations of `method` from the same
 /// rough start, with a tolerance it does not reach, steps capped at a/4 (as the scenarios).
 fn time_relax(sim: &mut Simulation, method: &str, a: f64, threads: usize, repeats: usize) -> (u64, Vec<f64>, Vec<f64>) {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("thread pool");
-    pool.install(|| {
+    pool(threads).install(|| {
         let n = sim.nodes() as f64;
         let (x0, q0) = (sim.x.clone(), sim.beam.as_ref().map(|b| b.q.clone()));
         let (mut rates, mut cpu, mut evals) = (Vec::new(), Vec::new(), 0);
