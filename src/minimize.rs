@@ -327,8 +327,8 @@ fn stop_all(sim: &mut Simulation) {
 
 /// Largest force component and largest moment component (0 without rotations).
 pub(crate) fn largest_components(sim: &Simulation) -> (f64, f64) {
-    let big = |v: &[DVec3]| v.iter().map(|a| a.abs().max_element()).fold(0.0, f64::max);
-    (big(&sim.f), sim.beam.as_ref().map_or(0.0, |b| big(&b.m)))
+    let m = sim.beam.as_ref().map_or(0.0, |b| largest_component(&b.m));
+    (largest_component(&sim.f), m)
 }
 
 /// [Σ F·v + M·ω, Σ m v² + I ω², Σ |F|²/m + |M|²/I], summed over fixed
@@ -494,21 +494,14 @@ pub fn lbfgs_preconditioned(
                 let a = pairs[i].rho * pairs[i].step * sd;
                 alpha_k[i] = a;
                 let next = &pairs[i.saturating_sub(1)].d;
-                sd = zip_reduce(
-                    &mut d,
-                    [&pairs[i].y, next],
-                    &mut sc1,
-                    0.0,
-                    |u, v| u + v,
-                    |dc, [yc, sc]| {
-                        let mut acc = 0.0;
-                        for ((di, yi), si) in dc.iter_mut().zip(yc).zip(sc) {
-                            *di -= *yi * a;
-                            acc += si.dot(*di);
-                        }
-                        acc
-                    },
-                );
+                sd = zip_sum(&mut d, [&pairs[i].y, next], &mut sc1, |dc, [yc, sc]| {
+                    let mut acc = 0.0;
+                    for ((di, yi), si) in dc.iter_mut().zip(yc).zip(sc) {
+                        *di -= *yi * a;
+                        acc += si.dot(*di);
+                    }
+                    acc
+                });
             }
         }
         if let Some(pc) = precon {
@@ -526,72 +519,44 @@ pub fn lbfgs_preconditioned(
         // slope f·d with the last update.
         let mut slope;
         if k == 0 {
-            slope = zip_reduce(
-                &mut d,
-                [&f, mask],
-                &mut sc1,
-                0.0,
-                |u, v| u + v,
-                |dc, [fc, mc]| {
-                    let mut acc = 0.0;
-                    for ((di, fi), mi) in dc.iter_mut().zip(fc).zip(mc) {
-                        *di *= *mi;
-                        acc += fi.dot(*di);
-                    }
-                    acc
-                },
-            );
+            slope = zip_sum(&mut d, [&f, mask], &mut sc1, |dc, [fc, mc]| {
+                let mut acc = 0.0;
+                for ((di, fi), mi) in dc.iter_mut().zip(fc).zip(mc) {
+                    *di *= *mi;
+                    acc += fi.dot(*di);
+                }
+                acc
+            });
         } else {
-            let mut yd = zip_reduce(
-                &mut d,
-                [&pairs[0].y],
-                &mut sc1,
-                0.0,
-                |u, v| u + v,
-                |dc, [yc]| {
-                    let mut acc = 0.0;
-                    for (di, yi) in dc.iter_mut().zip(yc) {
-                        *di *= gamma;
-                        acc += yi.dot(*di);
-                    }
-                    acc
-                },
-            );
+            let mut yd = zip_sum(&mut d, [&pairs[0].y], &mut sc1, |dc, [yc]| {
+                let mut acc = 0.0;
+                for (di, yi) in dc.iter_mut().zip(yc) {
+                    *di *= gamma;
+                    acc += yi.dot(*di);
+                }
+                acc
+            });
             slope = 0.0;
             for i in 0..k {
                 let c = (alpha_k[i] - pairs[i].rho * yd) * pairs[i].step;
                 if i + 1 < k {
-                    yd = zip_reduce(
-                        &mut d,
-                        [&pairs[i].d, &pairs[i + 1].y],
-                        &mut sc1,
-                        0.0,
-                        |u, v| u + v,
-                        |dc, [sc, yc]| {
-                            let mut acc = 0.0;
-                            for ((di, si), yi) in dc.iter_mut().zip(sc).zip(yc) {
-                                *di += *si * c;
-                                acc += yi.dot(*di);
-                            }
-                            acc
-                        },
-                    );
+                    yd = zip_sum(&mut d, [&pairs[i].d, &pairs[i + 1].y], &mut sc1, |dc, [sc, yc]| {
+                        let mut acc = 0.0;
+                        for ((di, si), yi) in dc.iter_mut().zip(sc).zip(yc) {
+                            *di += *si * c;
+                            acc += yi.dot(*di);
+                        }
+                        acc
+                    });
                 } else {
-                    slope = zip_reduce(
-                        &mut d,
-                        [&pairs[i].d, &f, mask],
-                        &mut sc1,
-                        0.0,
-                        |u, v| u + v,
-                        |dc, [sc, fc, mc]| {
-                            let mut acc = 0.0;
-                            for (((di, si), fi), mi) in dc.iter_mut().zip(sc).zip(fc).zip(mc) {
-                                *di = (*di + *si * c) * *mi;
-                                acc += fi.dot(*di);
-                            }
-                            acc
-                        },
-                    );
+                    slope = zip_sum(&mut d, [&pairs[i].d, &f, mask], &mut sc1, |dc, [sc, fc, mc]| {
+                        let mut acc = 0.0;
+                        for (((di, si), fi), mi) in dc.iter_mut().zip(sc).zip(fc).zip(mc) {
+                            *di = (*di + *si * c) * *mi;
+                            acc += fi.dot(*di);
+                        }
+                        acc
+                    });
                 }
             }
         }
@@ -611,17 +576,10 @@ pub fn lbfgs_preconditioned(
             // The first step (no curvature yet) goes the full cap.
             let c = p.max_step / dmax.max(1e-300);
             let c = if k == 0 { c } else { c.min(1.0) };
-            zip_reduce(
-                &mut d,
-                [],
-                &mut sc1,
-                0.0,
-                |u, v| u + v,
-                |dc, []| {
-                    dc.iter_mut().for_each(|di| *di *= c);
-                    0.0
-                },
-            );
+            zip_sum(&mut d, [], &mut sc1, |dc, []| {
+                dc.iter_mut().for_each(|di| *di *= c);
+                0.0
+            });
             slope *= c;
         }
         // Backtracking line search.
@@ -629,19 +587,12 @@ pub fn lbfgs_preconditioned(
         let mut accepted = false;
         let mut et = e;
         for _ in 0..40 {
-            zip_reduce(
-                &mut xt,
-                [x, &d],
-                &mut sc1,
-                0.0,
-                |u, v| u + v,
-                |xc, [x0, dc]| {
-                    for ((xti, xi), di) in xc.iter_mut().zip(x0).zip(dc) {
-                        *xti = *xi + *di * step;
-                    }
-                    0.0
-                },
-            );
+            zip_sum(&mut xt, [x, &d], &mut sc1, |xc, [x0, dc]| {
+                for ((xti, xi), di) in xc.iter_mut().zip(x0).zip(dc) {
+                    *xti = *xi + *di * step;
+                }
+                0.0
+            });
             et = force(&xt, &mut ft);
             evals += 1;
             apply_mask(&mut ft);
@@ -742,19 +693,25 @@ fn largest_component(f: &[DVec3]) -> f64 {
 
 /// a·b over fixed chunks (the same bits for any thread count).
 fn dot(a: &[DVec3], b: &[DVec3], scratch: &mut Vec<f64>) -> f64 {
-    zip_reduce(
-        &mut [],
-        [a, b],
-        scratch,
-        0.0,
-        |u, v| u + v,
-        |_, [ac, bc]| ac.iter().zip(bc).map(|(u, v)| u.dot(*v)).sum(),
-    )
+    scratch.resize(par::chunks_for(a.len()), 0.0);
+    par::chunked_sum(a.len(), scratch, |r| {
+        a[r.clone()].iter().zip(&b[r]).map(|(u, v)| u.dot(*v)).sum()
+    })
+}
+
+/// [`zip_reduce`] summing the chunks' f64 results.
+fn zip_sum<const K: usize>(
+    out: &mut [DVec3],
+    reads: [&[DVec3]; K],
+    scratch: &mut Vec<f64>,
+    f: impl Fn(&mut [DVec3], [&[DVec3]; K]) -> f64 + Sync + Send,
+) -> f64 {
+    zip_reduce(out, reads, scratch, 0.0, |u, v| u + v, f)
 }
 
 /// Run `f(chunk of out, [chunks of reads])` on the fixed chunks
-/// ([`par::CHUNK`]) of `reads[0]`'s length in parallel, `out` (empty, or of
-/// the same length) written chunk by chunk, and combine the chunk results
+/// ([`par::CHUNK`]) of `out` in parallel, `out` written chunk by chunk and
+/// each of `reads` (of the same length) read, and combine the chunk results
 /// in chunk order: the same bits for any number of threads.
 fn zip_reduce<T, const K: usize>(
     out: &mut [DVec3],
@@ -768,8 +725,7 @@ where
     T: Copy + Send + Sync,
 {
     use rayon::prelude::*;
-    let n = reads.first().map_or(out.len(), |r| r.len());
-    debug_assert!(out.is_empty() || out.len() == n);
+    let n = out.len();
     debug_assert!(reads.iter().all(|r| r.len() == n));
     let nc = par::chunks_for(n);
     if nc == 1 {
@@ -781,18 +737,11 @@ where
         let r = c * par::CHUNK..((c + 1) * par::CHUNK).min(n);
         f(o, reads.map(|a| &a[r.clone()]))
     };
-    if out.is_empty() {
-        scratch
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(c, s)| *s = chunk(c, &mut []));
-    } else {
-        scratch
-            .par_iter_mut()
-            .zip(out.par_chunks_mut(par::CHUNK))
-            .enumerate()
-            .for_each(|(c, (s, o))| *s = chunk(c, o));
-    }
+    scratch
+        .par_iter_mut()
+        .zip(out.par_chunks_mut(par::CHUNK))
+        .enumerate()
+        .for_each(|(c, (s, o))| *s = chunk(c, o));
     scratch.iter().fold(identity, |u, &v| combine(u, v))
 }
 
